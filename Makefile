@@ -1,0 +1,18 @@
+# The two commands a newcomer needs (see README): `make demo` and `make test`.
+PY := .venv/bin/python
+DEMO_DIR ?= runs/demo
+
+.PHONY: setup demo test lint bench
+
+setup:
+	@bash scripts/setup.sh
+
+demo: setup
+	$(PY) -m pacact_sb3.cli collect --env MetalTouch-Contour-v0 --episodes 5 --root $(DEMO_DIR)/dataset --overwrite
+
+test: setup
+	$(PY) -m ruff check .
+	$(PY) -m pytest -q
+
+bench: setup
+	$(PY) benchmarks/bench_env.py

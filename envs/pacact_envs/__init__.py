@@ -1,0 +1,24 @@
+"""Simulation environments for pacact-sb3; they know nothing about the method.
+
+Importing this package registers the gymnasium ids ``MetalTouch-{Diamond,Cross,Contour}-v0``.
+"""
+
+from gymnasium.envs.registration import register, registry
+
+TRAIN_EPISODE_STEPS = 512  # paper: RL training episodes end at 512 steps (~51 s at 10 Hz)
+EVAL_EPISODE_STEPS = 600  # paper: evaluation limit 600 steps (60 s)
+
+METAL_TOUCH_IDS = {
+    "MetalTouch-Diamond-v0": "diamond",
+    "MetalTouch-Cross-v0": "cross",
+    "MetalTouch-Contour-v0": "contour",
+}
+
+for _env_id, _task in METAL_TOUCH_IDS.items():
+    if _env_id not in registry:
+        register(
+            id=_env_id,
+            entry_point="pacact_envs.metal_touch.env:MetalTouchEnv",
+            kwargs={"task": _task},
+            max_episode_steps=TRAIN_EPISODE_STEPS,
+        )

@@ -1,0 +1,44 @@
+#!/usr/bin/env bash
+# Creates .venv (Python 3.12) with the pinned dependency set. Idempotent: re-runs only when
+# setup.cfg or this script changed. Resolves the three known conflicts (see README, "Set-up"):
+#   robosuite 1.5.2 is installed --no-deps (its mink==0.0.5 pin wants numpy<2; lerobot needs numpy>=2),
+#   mujoco is pinned to 3.8.1 (robosuite 1.5.2 breaks on mujoco>=3.12),
+#   rl-zoo3 is not installed (it needs huggingface-hub>=2, lerobot 0.6.1 needs <2).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+find_python312() {
+  for cand in python3.12 "${PYENV_ROOT:-$HOME/.pyenv}"/versions/3.12*/bin/python3.12 /usr/bin/python3.12 /usr/local/bin/python3.12; do
+    if command -v "$cand" >/dev/null 2>&1 && "$cand" -c 'import sys; assert sys.version_info[:2] == (3, 12)' 2>/dev/null; then
+      command -v "$cand"; return 0
+    fi
+  done
+  echo "setup: Python 3.12 not found (LeRobot 0.6 needs it). Install it, e.g. 'pyenv install 3.12'." >&2
+  return 1
+}
+
+# Software rendering for MuJoCo (EGL, surfaceless); installs the Debian packages when missing.
+need=()
+for p in libegl1 libegl-mesa0 libgl1-mesa-dri libosmesa6; do
+  dpkg -s "$p" >/dev/null 2>&1 || need+=("$p")
+done
+if [ ${#need[@]} -gt 0 ]; then
+  if [ "$(id -u)" = 0 ]; then
+    echo "setup: installing ${need[*]}"
+    (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${need[@]}") >/dev/null
+  else
+    echo "setup: missing ${need[*]}; install them with apt-get (as root)" >&2
+  fi
+fi
+
+stamp=.venv/.pacact-setup-stamp
+want=$(cat setup.cfg scripts/setup.sh | sha256sum | cut -d' ' -f1)
+if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$want" ]; then
+  exit 0
+fi
+[ -x .venv/bin/python ] || "$(find_python312)" -m venv .venv
+.venv/bin/python -m pip install -q --upgrade pip
+.venv/bin/python -m pip install -q -e ".[test,dev]"
+.venv/bin/python -m pip install -q --no-deps robosuite==1.5.2
+echo "$want" > "$stamp"
+echo "setup: .venv ready ($(.venv/bin/python --version))"
