@@ -1,11 +1,17 @@
 """pacact-sb3: post-train LeRobot ACT policies with chunk-level PPO (PAC-ACT) in Stable-Baselines3."""
 
-import os
+import pacact_envs  # noqa: F401  (registers the gymnasium ids, sets MUJOCO_GL=egl)
 
-# Software rendering without a display (EGL, surfaceless); a user's own choice wins.
-os.environ.setdefault("MUJOCO_GL", "egl")
-os.environ.setdefault("EGL_PLATFORM", "surfaceless")
+# Public API, imported lazily (torch + SB3 + LeRobot take seconds; `import pacact_sb3` for env ids stays fast).
+_LAZY = {"ChunkStepWrapper": ".wrappers", "ACTActorCriticPolicy": ".policies", "PACPPO": ".pac_ppo"}
+__all__ = ["ACTActorCriticPolicy", "ChunkStepWrapper", "PACPPO"]
 
-import pacact_envs  # noqa: E402,F401  (registers the gymnasium ids)
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        import importlib
+
+        return getattr(importlib.import_module(_LAZY[name], __name__), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 __version__ = "0.1.0"

@@ -3,7 +3,14 @@
 Importing this package registers the gymnasium ids ``MetalTouch-{Diamond,Cross,Contour}-v0``.
 """
 
-from gymnasium.envs.registration import register, registry
+import os
+
+# Software rendering without a display (EGL, surfaceless), set before anything imports mujoco; a user's own
+# choice wins.
+os.environ.setdefault("MUJOCO_GL", "egl")
+os.environ.setdefault("EGL_PLATFORM", "surfaceless")
+
+from gymnasium.envs.registration import register, registry  # noqa: E402
 
 TRAIN_EPISODE_STEPS = 512  # paper: RL training episodes end at 512 steps (~51 s at 10 Hz)
 EVAL_EPISODE_STEPS = 600  # paper: evaluation limit 600 steps (60 s)
