@@ -22,6 +22,16 @@ from .tasks import get_task
 # Joint configuration with the probe pointing down, 6 cm above the ring at the nominal part centre (found with mink).
 HOME_QPOS = np.array([-0.30236, -1.56885, 2.14481, -2.14676, -1.5708, -1.87316])
 FORCE_RANGE = (0.5, 60.0)  # N: the paper's safety band; above the upper bound is a force-safety event
+_INSTABILITY_WARNINGS = (
+    mujoco.mjtWarning.mjWARN_BADQPOS,
+    mujoco.mjtWarning.mjWARN_BADQVEL,
+    mujoco.mjtWarning.mjWARN_BADQACC,
+)
+
+
+def _cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross product of two 3-vectors (np.cross costs ~20 us per call, more than the rest of step())."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
 
 
 @dataclass
@@ -89,7 +99,8 @@ class MetalTouchEnv(gym.Env):
         if isinstance(reward_config, dict):
             known = {f.name for f in fields(RewardConfig)}
             if set(reward_config) - known:
-                raise ValueError(f"unknown reward_config key(s) {sorted(set(reward_config) - known)}; known: {sorted(known)}")
+                unknown_keys = sorted(set(reward_config) - known)
+                raise ValueError(f"unknown reward_config key(s) {unknown_keys}; known: {sorted(known)}")
             reward_config = RewardConfig(**reward_config)
         self.reward_config = reward_config or RewardConfig()
         self.reward_mode = reward_mode
@@ -108,6 +119,7 @@ class MetalTouchEnv(gym.Env):
         self._part_nominal = self.model.body_pos[self._part_body].copy()
         self._tip_site = self.model.site("probe_tip").id
         self._ft_site = self.model.site("ft_site").id
+        self._probe_body = self.model.body("probe").id
         self._probe_weight = self.model.body("probe").subtreemass[0] * self.model.opt.gravity
         self._qadr = np.array([self.model.joint(n).qposadr[0] for n in JOINT_NAMES])
 
@@ -148,7 +160,7 @@ class MetalTouchEnv(gym.Env):
         return obs, self._info(np.zeros(6), {}, unstable=False, invalid=False)
 
     def step(self, action: np.ndarray) -> tuple[dict, float, bool, bool, dict]:
-        action = np.asarray(action, dtype=np.float64)
+        action = np.array(action, dtype=np.float64)  # a copy: kept as _prev_action, callers may reuse buffers
         if action.shape != (6,):
             raise ValueError(f"MetalTouch action must have shape (6,) (joint-position targets), got {action.shape}")
         if not np.all(np.isfinite(action)):
@@ -157,10 +169,13 @@ class MetalTouchEnv(gym.Env):
             return self._observation(render=False), 0.0, False, True, info
 
         self.data.ctrl[:] = np.clip(action, *JOINT_RANGE)
-        warnings_before = self.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number
+        # MuJoCo flags bad qpos/qvel/qacc with a warning and auto-resets mjData (which also zeroes the
+        # counters before re-counting): clear them first, so that any count after the step means "unstable".
+        for warning in _INSTABILITY_WARNINGS:
+            self.data.warning[warning].number = 0
         mujoco.mj_step(self.model, self.data, nstep=self.n_substeps)
         self._steps += 1
-        unstable = self.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > warnings_before
+        unstable = any(self.data.warning[warning].number > 0 for warning in _INSTABILITY_WARNINGS)
         force_torque = self._read_force_torque()
         f_total = float(np.linalg.norm(force_torque[:3]))  # paper: f_total = sqrt(fx^2 + fy^2 + fz^2)
         new_regions = self._update_touched(f_total)
@@ -196,9 +211,9 @@ class MetalTouchEnv(gym.Env):
         raw = self.data.sensordata[:6]
         rot = self.data.site_xmat[self._ft_site].reshape(3, 3)
         weight_in_site = rot.T @ self._probe_weight
-        com_offset = rot.T @ (self.data.xipos[self.model.body("probe").id] - self.data.site_xpos[self._ft_site])
+        com_offset = rot.T @ (self.data.xipos[self._probe_body] - self.data.site_xpos[self._ft_site])
         force = -(raw[:3] + weight_in_site)
-        torque = -(raw[3:] + np.cross(com_offset, weight_in_site))
+        torque = -(raw[3:] + _cross3(com_offset, weight_in_site))
         return np.concatenate([force, torque])
 
     def _update_touched(self, f_total: float) -> np.ndarray:
@@ -235,7 +250,8 @@ class MetalTouchEnv(gym.Env):
 
     # --------------------------------------------------------------------------------------- observation
     def _observation(self, render: bool) -> dict[str, np.ndarray]:
-        obs = {"observation.state": self.data.qpos[self._qadr].astype(np.float32)}
+        # Clipped to the space: soft joint limits and unstable (truncated) steps can overshoot +-pi.
+        obs = {"observation.state": np.clip(self.data.qpos[self._qadr], *JOINT_RANGE).astype(np.float32)}
         for cam in self.cameras:
             if render:
                 self._images[cam] = self._render_camera(cam)
@@ -264,7 +280,7 @@ class MetalTouchEnv(gym.Env):
             "invalid_action": invalid,
         }
         if unstable:
-            info["truncation_reason"] = "MuJoCo reported an unstable simulation (bad QACC); episode truncated"
+            info["truncation_reason"] = "MuJoCo reported an unstable simulation (bad qpos/qvel/qacc): truncated"
         if invalid:
             info["truncation_reason"] = "action contained NaN or inf; episode truncated without stepping"
         return info
