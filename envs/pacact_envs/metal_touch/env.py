@@ -230,7 +230,7 @@ class MetalTouchEnv(gym.Env):
         return new
 
     def _reward_terms(self, action: np.ndarray, f_total: float, new_regions: np.ndarray, success: bool) -> dict:
-        """Paper Eq. (r_t): each term separately, signed as it enters the reward."""
+        """Paper Eq. (10), r_t: each term separately, signed as it enters the reward."""
         cfg = self.reward_config
         r_success = cfg.success_bonus if success else 0.0
         if self.reward_mode == "sparse":
@@ -255,7 +255,8 @@ class MetalTouchEnv(gym.Env):
         for cam in self.cameras:
             if render:
                 self._images[cam] = self._render_camera(cam)
-            obs[f"observation.images.{cam}"] = self._images[cam]
+            # A fresh array either way: callers may keep or modify what they are given.
+            obs[f"observation.images.{cam}"] = self._images[cam] if render else self._images[cam].copy()
         if "observation.environment_state" in self.observation_space.spaces:
             obs["observation.environment_state"] = self.part_position.astype(np.float32)
         return obs

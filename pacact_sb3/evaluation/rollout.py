@@ -1,0 +1,158 @@
+"""Deterministic evaluation rollouts, one code path for every kind of policy.
+
+A :class:`PolicyRunner` turns raw env observations into one env-unit action per control step and says
+whether that call ran the network (a *decision*) so that latency is measured per decision. LeRobot ACT
+checkpoints and SB3 PAC-ACT models each have a runner (:mod:`pacact_sb3.evaluation.runners`).
+"""
+
+from __future__ import annotations
+
+import resource
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Protocol
+
+import gymnasium as gym
+import numpy as np
+from tqdm import tqdm
+
+from .metrics import EpisodeRecord, force_safety_stats, latency_stats, task_metrics
+
+EVAL_MAX_STEPS = 600  # paper: evaluation limit 600 steps (60 s), early termination on success
+
+
+class PolicyRunner(Protocol):
+    name: str
+
+    def env_kwargs(self) -> dict:
+        """Env constructor arguments the policy was trained with (cameras, image size, ...)."""
+
+    def check_env(self, env: gym.Env) -> None:
+        """Raise ValueError naming the mismatch if the policy does not fit the env."""
+
+    def reset(self) -> None: ...
+
+    def act(self, observation: dict[str, np.ndarray]) -> tuple[np.ndarray, bool]:
+        """Return (action for this control step, whether a network forward pass ran)."""
+
+
+@dataclass
+class EvaluationResult:
+    policy: str
+    env_id: str
+    episodes: list[EpisodeRecord]
+    decision_seconds: list[float] = field(repr=False)
+    peak_rss_mb: float
+    peak_cuda_mb: float | None
+    max_steps: int
+
+    def summary(self) -> dict:
+        """All paper metrics as one flat dict (JSON-ready)."""
+        return {
+            "policy": self.policy,
+            "env_id": self.env_id,
+            **task_metrics(self.episodes, self.max_steps),
+            **force_safety_stats([e.forces for e in self.episodes], [e.success for e in self.episodes]),
+            **latency_stats(self.decision_seconds),
+            "peak_rss_mb": self.peak_rss_mb,
+            "peak_cuda_mb": self.peak_cuda_mb,
+        }
+
+
+def episode_seeds(seeds: list[int], episodes: int) -> list[int]:
+    """Reset seeds for ``episodes`` episodes per evaluation seed; identical for every method."""
+    return [seed * 10_000 + i for seed in seeds for i in range(episodes)]
+
+
+def evaluate(
+    runner: PolicyRunner,
+    env_id: str,
+    seeds: list[int],
+    episodes: int,
+    max_steps: int = EVAL_MAX_STEPS,
+    env_kwargs: dict | None = None,
+    video_dir: str | Path | None = None,
+    video_episodes: int = 0,
+    progress: bool = True,
+) -> EvaluationResult:
+    """Roll out ``runner`` deterministically on ``episodes`` episodes for each seed in ``seeds``.
+
+    :param video_dir: where to write MP4s of the first ``video_episodes`` episodes (front camera).
+    """
+    kwargs = {**runner.env_kwargs(), **(env_kwargs or {})}
+    if video_episodes:
+        kwargs["render_mode"] = "rgb_array"
+    env = gym.make(env_id, max_episode_steps=max_steps, **kwargs)
+    runner.check_env(env)
+    records, decision_seconds = [], []
+    try:
+        bar = tqdm(episode_seeds(seeds, episodes), desc=f"eval {runner.name}", disable=not progress, unit="ep")
+        for index, seed in enumerate(bar):
+            frames = [] if index < video_episodes else None
+            record, seconds = _run_episode(env, runner, seed, frames)
+            records.append(record)
+            decision_seconds += seconds
+            if frames:
+                video = Path(video_dir or ".") / f"{runner.name}_seed{seed}.mp4"
+                write_video(frames, video, env.metadata["render_fps"])
+            bar.set_postfix(success=f"{np.mean([r.success for r in records]):.0%}")
+    finally:
+        env.close()
+    return EvaluationResult(
+        policy=runner.name,
+        env_id=env_id,
+        episodes=records,
+        decision_seconds=decision_seconds,
+        peak_rss_mb=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+        peak_cuda_mb=_peak_cuda_mb(),
+        max_steps=max_steps,
+    )
+
+
+def _run_episode(env: gym.Env, runner: PolicyRunner, seed: int, frames: list | None):
+    obs, info = env.reset(seed=seed)
+    runner.reset()
+    forces, seconds = [], []
+    steps, terminated, truncated = 0, False, False
+    while not (terminated or truncated):
+        start = time.perf_counter()
+        action, decided = runner.act(obs)
+        if decided:
+            seconds.append(time.perf_counter() - start)
+        obs, _, terminated, truncated, info = env.step(action)
+        forces.append(info["f_total"])
+        steps += 1
+        if frames is not None:
+            frames.append(env.render())
+    record = EpisodeRecord(
+        seed=seed,
+        success=bool(info["is_success"]),
+        steps=steps,
+        regions_touched=int(info["n_regions_touched"]),
+        forces=np.asarray(forces, dtype=np.float32),
+        control_dt=env.unwrapped.control_dt,
+    )
+    return record, seconds
+
+
+def write_video(frames: list[np.ndarray], path: Path, fps: int) -> Path:
+    """Encode RGB frames as an H.264 MP4 with PyAV (LeRobot's video dependency)."""
+    import av
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    height, width = frames[0].shape[:2]
+    with av.open(str(path), mode="w") as container:
+        stream = container.add_stream("libx264", rate=fps)
+        stream.width, stream.height, stream.pix_fmt = width - width % 2, height - height % 2, "yuv420p"
+        for frame in frames:
+            image = av.VideoFrame.from_ndarray(frame[: stream.height, : stream.width], format="rgb24")
+            container.mux(stream.encode(image))
+        container.mux(stream.encode())
+    return path
+
+
+def _peak_cuda_mb() -> float | None:
+    import torch
+
+    return torch.cuda.max_memory_allocated() / 2**20 if torch.cuda.is_available() else None

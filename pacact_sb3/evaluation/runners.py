@@ -1,0 +1,91 @@
+"""Policy runners for :func:`pacact_sb3.evaluation.rollout.evaluate`."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import torch
+
+from ..lerobot_bridge import check_features_fit_env, env_kwargs_from_features, load_act_checkpoint, observation_to_batch
+
+
+class LeRobotACTRunner:
+    """Runs a LeRobot ACT checkpoint exactly as it was trained: its processors, its chunking or temporal
+    ensembling (``policy.select_action``), deterministic (the CVAE is not sampled at inference).
+
+    :param path: a LeRobot checkpoint directory (``config.json``, ``model.safetensors``, processor files).
+    :param name: label in reports (default: the folder name).
+    """
+
+    def __init__(self, path: str | Path, name: str | None = None, device: str = "cpu") -> None:
+        self.policy, self.preprocessor, self.postprocessor = load_act_checkpoint(path, device=device)
+        self.name = name or Path(path).name
+        self.device = device
+
+    def env_kwargs(self) -> dict:
+        return env_kwargs_from_features(self.policy.config.input_features)
+
+    def check_env(self, env: gym.Env) -> None:
+        check_features_fit_env(self.policy.config.input_features, self.policy.config.output_features, env)
+
+    def reset(self) -> None:
+        self.policy.reset()
+
+    def act(self, observation: dict[str, np.ndarray]) -> tuple[np.ndarray, bool]:
+        config = self.policy.config
+        decided = config.temporal_ensemble_coeff is not None or len(self.policy._action_queue) == 0
+        with torch.inference_mode():
+            batch = self.preprocessor(observation_to_batch(observation, device=self.device))
+            action = self.postprocessor(self.policy.select_action(batch))
+        return action.squeeze(0).cpu().numpy().astype(np.float32), decided
+
+
+class SB3Runner:
+    """Runs a PACPPO (or plain PPO-loaded) chunk model deterministically: one forward per c control steps, the
+    predicted c·d_a chunk queued and executed action by action (the policy mean, no exploration noise).
+
+    :param model: a loaded SB3 model with an :class:`~pacact_sb3.ACTActorCriticPolicy`, or the path of its zip.
+    :param name: label in reports (default: the zip's stem, or ``"pacppo"``).
+    """
+
+    def __init__(self, model, name: str | None = None, device: str = "cpu") -> None:
+        if isinstance(model, str | Path):
+            from ..pac_ppo import PACPPO
+
+            name = name or Path(model).stem
+            model = PACPPO.load(model, device=device)
+        self.model = model
+        self.name = name or "pacppo"
+        self.chunk_size = int(model.policy.chunk_size)
+        self._queue: list[np.ndarray] = []
+
+    def env_kwargs(self) -> dict:
+        return env_kwargs_from_features(self.model.policy.lerobot_config.input_features)
+
+    def check_env(self, env: gym.Env) -> None:
+        config = self.model.policy.lerobot_config
+        check_features_fit_env(config.input_features, config.output_features, env)
+
+    def reset(self) -> None:
+        self._queue = []
+
+    def act(self, observation: dict[str, np.ndarray]) -> tuple[np.ndarray, bool]:
+        decided = not self._queue
+        if decided:
+            chunk, _ = self.model.predict(observation, deterministic=True)
+            self._queue = list(np.asarray(chunk, dtype=np.float32).reshape(self.chunk_size, -1))
+        return self._queue.pop(0), decided
+
+
+def load_runner(path: str | Path, device: str = "cpu", name: str | None = None) -> LeRobotACTRunner | SB3Runner:
+    """A runner for a LeRobot ACT checkpoint folder or a PAC-ACT (SB3) ``.zip``."""
+    path = Path(path)
+    if not path.exists():
+        raise FileNotFoundError(f"no policy at {path}")
+    if path.is_dir() and (path / "config.json").exists():
+        return LeRobotACTRunner(path, name=name, device=device)
+    if path.suffix == ".zip":
+        return SB3Runner(path, name=name, device=device)
+    raise ValueError(f"{path} is neither a LeRobot checkpoint folder (config.json) nor a PAC-ACT .zip")

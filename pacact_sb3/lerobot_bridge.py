@@ -1,0 +1,290 @@
+"""The one place that knows LeRobot's formats: ACT checkpoints, processors, features and batches.
+
+Env observations keep LeRobot's keys (``observation.state``, ``observation.images.<camera>``,
+``observation.environment_state``) with images as H x W x 3 uint8; :func:`observation_to_batch` turns them
+into the batch LeRobot's processors expect, once, for every consumer. A checkpoint is LeRobot's own layout
+(``config.json``, ``model.safetensors``, ``policy_{pre,post}processor.json`` and their state files), so
+``ACTPolicy.from_pretrained`` and ``make_pre_post_processors`` read what this package writes and vice versa.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import tempfile
+from collections.abc import Mapping
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import torch
+
+if TYPE_CHECKING:
+    import gymnasium as gym
+    from lerobot.configs.types import PolicyFeature
+    from lerobot.datasets.lerobot_dataset import LeRobotDatasetMetadata
+    from lerobot.policies.act.modeling_act import ACTPolicy
+    from lerobot.processor import PolicyProcessorPipeline
+
+OBS_STATE = "observation.state"
+OBS_ENV_STATE = "observation.environment_state"
+OBS_IMAGES_PREFIX = "observation.images."
+ACTION = "action"
+# Recorded as data (force-safety statistics), never a policy input: the paper's ACT sees no force.
+NON_POLICY_FEATURES = ("observation.force",)
+CHECKPOINT_FILES = (
+    "config.json",
+    "model.safetensors",
+    "policy_preprocessor.json",
+    "policy_postprocessor.json",
+)
+
+
+# ------------------------------------------------------------------------------------------ observations
+def observation_to_batch(
+    observation: Mapping[str, Any], device: str | torch.device = "cpu"
+) -> dict[str, torch.Tensor]:
+    """Convert one raw env observation into a LeRobot policy batch of size 1.
+
+    Same conversion as LeRobot's ``lerobot.envs.utils.preprocess_observation``: images H x W x 3 uint8 become
+    float32 1 x 3 x H x W in [0, 1]; vectors become float32 1 x D. Keys are kept (they already are LeRobot's).
+    Already batched inputs (B x H x W x 3, B x D) keep their batch dimension.
+
+    :param observation: the env's observation dict.
+    :param device: device of the returned tensors.
+    :return: ``{key: tensor}`` ready for the policy preprocessor.
+    """
+    batch: dict[str, torch.Tensor] = {}
+    for key, value in observation.items():
+        tensor = torch.as_tensor(np.asarray(value))
+        if key.startswith(OBS_IMAGES_PREFIX):
+            if tensor.dtype != torch.uint8 or tensor.shape[-1] != 3 or tensor.ndim not in (3, 4):
+                raise ValueError(
+                    f"{key}: expected an H x W x 3 uint8 image, got {tuple(tensor.shape)} {tensor.dtype}"
+                )
+            tensor = tensor.unsqueeze(0) if tensor.ndim == 3 else tensor
+            tensor = tensor.permute(0, 3, 1, 2).to(torch.float32).div_(255.0).contiguous()
+        else:
+            tensor = tensor.to(torch.float32)
+            tensor = tensor.unsqueeze(0) if tensor.ndim == 1 else tensor
+        batch[key] = tensor.to(device)
+    return batch
+
+
+# -------------------------------------------------------------------------------------------- features
+def policy_features_from_dataset(
+    dataset_features: Mapping[str, dict], images: bool = True, environment_state: bool = True
+) -> tuple[dict[str, PolicyFeature], dict[str, PolicyFeature]]:
+    """Split a dataset's features into ACT inputs and outputs (via LeRobot's ``dataset_to_policy_features``).
+
+    ``observation.force`` is never an input. ACT needs ``observation.state`` and at least one camera or
+    ``observation.environment_state``.
+
+    :param dataset_features: ``LeRobotDatasetMetadata.features``.
+    :param images: use the dataset's cameras as inputs (if it has any).
+    :param environment_state: use ``observation.environment_state`` as an input (if the dataset has it).
+    :return: ``(input_features, output_features)``.
+    :raises ValueError: if the dataset lacks ``observation.state`` or ``action``, or leaves ACT without
+        an image or environment-state input.
+    """
+    from lerobot.configs.types import FeatureType
+    from lerobot.utils.feature_utils import dataset_to_policy_features
+
+    features = dataset_to_policy_features(dict(dataset_features))
+    for key in (OBS_STATE, ACTION):
+        if key not in features:
+            raise ValueError(f"the dataset has no {key!r} feature; it has {sorted(dataset_features)}")
+    outputs = {k: f for k, f in features.items() if f.type is FeatureType.ACTION}
+    inputs = {}
+    for key, feature in features.items():
+        if key in outputs or key in NON_POLICY_FEATURES:
+            continue
+        if feature.type is FeatureType.VISUAL and not images:
+            continue
+        if feature.type is FeatureType.ENV and not environment_state:
+            continue
+        inputs[key] = feature
+    if not any(f.type in (FeatureType.VISUAL, FeatureType.ENV) for f in inputs.values()):
+        available = [k for k, f in features.items() if f.type in (FeatureType.VISUAL, FeatureType.ENV)]
+        raise ValueError(
+            "ACT needs at least one camera or 'observation.environment_state' as input; with "
+            f"images={images}, environment_state={environment_state} none is left (dataset has {available})"
+        )
+    return inputs, outputs
+
+
+def env_kwargs_from_features(input_features: Mapping[str, PolicyFeature]) -> dict[str, Any]:
+    """Metal Touch constructor arguments that produce the observations a policy was trained on.
+
+    :param input_features: ``policy.config.input_features``.
+    :return: ``{"cameras": (...), "environment_state": bool}`` plus ``"image_size"`` when there are cameras.
+    """
+    cameras = tuple(
+        k.removeprefix(OBS_IMAGES_PREFIX) for k in input_features if k.startswith(OBS_IMAGES_PREFIX)
+    )
+    kwargs: dict[str, Any] = {"cameras": cameras, "environment_state": OBS_ENV_STATE in input_features}
+    if cameras:
+        sizes = {tuple(input_features[OBS_IMAGES_PREFIX + c].shape[1:]) for c in cameras}
+        (size,) = sizes  # ACT needs all cameras at one shape
+        if size[0] != size[1]:
+            raise ValueError(f"Metal Touch renders square images; the policy expects {size}")
+        kwargs["image_size"] = int(size[0])
+    return kwargs
+
+
+def _env_feature_shapes(env: gym.Env) -> dict[str, tuple[int, ...]]:
+    """Observation/action shapes of an env in LeRobot's policy convention (images C x H x W)."""
+    shapes = {}
+    for key, space in env.observation_space.spaces.items():
+        shape = tuple(space.shape)
+        shapes[key] = (shape[2], shape[0], shape[1]) if key.startswith(OBS_IMAGES_PREFIX) else shape
+    shapes[ACTION] = tuple(env.action_space.shape)
+    return shapes
+
+
+def check_features_fit_env(
+    input_features: Mapping[str, PolicyFeature], output_features: Mapping[str, PolicyFeature], env: gym.Env
+) -> None:
+    """Check that every policy input exists in the env's observations and the action shapes agree.
+
+    :param input_features: ``policy.config.input_features``.
+    :param output_features: ``policy.config.output_features``.
+    :param env: the (possibly wrapped) env the policy is to run in.
+    :raises ValueError: naming the first missing or mismatching key.
+    """
+    env_shapes = _env_feature_shapes(env)
+    for key, feature in {**input_features, **output_features}.items():
+        if key not in env_shapes:
+            raise ValueError(
+                f"the policy needs {key!r} but the env does not provide it (env has {sorted(env_shapes)}); "
+                f"make the env with {env_kwargs_from_features(input_features)}"
+            )
+        if tuple(feature.shape) != env_shapes[key]:
+            raise ValueError(
+                f"{key!r}: the policy expects shape {tuple(feature.shape)}, the env gives {env_shapes[key]}"
+            )
+
+
+def check_dataset_matches_env(
+    dataset_meta: LeRobotDatasetMetadata, env_id: str, env_kwargs: Mapping[str, Any] | None = None
+) -> None:
+    """Check that a dataset was recorded from (an env configured like) ``env_id``.
+
+    The observation keys (``observation.force`` aside) must be the same on both sides with equal shapes
+    (cameras included), as must the action; if the env names its task, the dataset must hold that task.
+
+    :param dataset_meta: the dataset's ``LeRobotDatasetMetadata``.
+    :param env_id: gymnasium id, made with ``env_kwargs``.
+    :param env_kwargs: env constructor arguments (cameras, image_size, environment_state, ...).
+    :raises ValueError: naming the first mismatching key.
+    """
+    import gymnasium as gym
+    from lerobot.utils.feature_utils import dataset_to_policy_features
+
+    env = gym.make(env_id, **dict(env_kwargs or {}))
+    try:
+        env_shapes = _env_feature_shapes(env)
+        task = getattr(getattr(env.unwrapped, "task", None), "description", None)
+    finally:
+        env.close()
+    data = {
+        k: tuple(f.shape)
+        for k, f in dataset_to_policy_features(dict(dataset_meta.features)).items()
+        if k not in NON_POLICY_FEATURES
+    }
+    for key in sorted(set(data) | set(env_shapes)):
+        if key not in env_shapes:
+            raise ValueError(
+                f"dataset feature {key!r} is not in the observations of {env_id} {dict(env_kwargs or {})}"
+            )
+        if key not in data:
+            raise ValueError(f"{env_id} observes {key!r} but the dataset has no such feature")
+        if data[key] != env_shapes[key]:
+            raise ValueError(
+                f"{key!r}: dataset shape {data[key]} != {env_id} shape {env_shapes[key]} (C x H x W)"
+            )
+    tasks = list(dataset_meta.tasks.index)
+    if task is not None and task not in tasks:
+        raise ValueError(f"'task': the dataset holds {tasks}, {env_id} is {task!r}")
+
+
+# ----------------------------------------------------------------------------------------- checkpoints
+def load_act_checkpoint(
+    path: str | os.PathLike, device: str = "cpu"
+) -> tuple[ACTPolicy, PolicyProcessorPipeline, PolicyProcessorPipeline]:
+    """Load an ACT policy and its pre/post-processors from a LeRobot checkpoint directory, offline.
+
+    Use as ``action = postprocessor(policy.select_action(preprocessor(observation_to_batch(obs))))``.
+
+    :param path: checkpoint directory (as written by :func:`save_act_checkpoint` or ``lerobot-train``'s
+        ``pretrained_model``).
+    :param device: device of the policy and of the preprocessor's output.
+    :return: ``(policy, preprocessor, postprocessor)``; the policy is in eval mode.
+    :raises FileNotFoundError: if ``path`` is not a complete checkpoint.
+    """
+    from lerobot.configs.policies import PreTrainedConfig
+    from lerobot.policies.act.modeling_act import ACTPolicy
+    from lerobot.policies.factory import make_pre_post_processors
+
+    path = Path(path)
+    missing = [name for name in CHECKPOINT_FILES if not (path / name).is_file()]
+    if missing:
+        raise FileNotFoundError(f"{path} is not a LeRobot ACT checkpoint: missing {missing}")
+    config = PreTrainedConfig.from_pretrained(path, local_files_only=True)
+    if config.type != "act":
+        raise ValueError(f"{path} holds a {config.type!r} policy, not ACT")
+    config.device = device
+    policy = ACTPolicy.from_pretrained(path, config=config, local_files_only=True)
+    preprocessor, postprocessor = make_pre_post_processors(
+        config, pretrained_path=str(path), preprocessor_overrides={"device_processor": {"device": device}}
+    )
+    return policy, preprocessor, postprocessor
+
+
+def save_act_checkpoint(
+    policy: ACTPolicy,
+    preprocessor: PolicyProcessorPipeline,
+    postprocessor: PolicyProcessorPipeline,
+    out_dir: str | os.PathLike,
+    overwrite: bool = False,
+    extra_files: Mapping[str, str] | None = None,
+) -> Path:
+    """Write a LeRobot checkpoint directory atomically: into a temporary sibling, then renamed.
+
+    A crash leaves at most a hidden ``.<name>.tmp-*`` folder, never a half-written ``out_dir``.
+
+    :param policy: the policy (``policy.save_pretrained``: ``config.json`` + ``model.safetensors``).
+    :param preprocessor: saved as ``policy_preprocessor.json`` + state files.
+    :param postprocessor: saved as ``policy_postprocessor.json`` + state files.
+    :param out_dir: checkpoint directory to create.
+    :param overwrite: replace an existing ``out_dir`` (only once the new one is complete).
+    :param extra_files: ``{file name: text}`` written beside the checkpoint files.
+    :return: ``out_dir``.
+    :raises FileExistsError: if ``out_dir`` exists and ``overwrite`` is False.
+    """
+    out_dir = Path(out_dir).expanduser().absolute()
+    if out_dir.exists() and not overwrite:
+        raise FileExistsError(f"{out_dir} already exists; pass overwrite=True to replace it")
+    out_dir.parent.mkdir(parents=True, exist_ok=True)
+    staging = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.tmp-", dir=out_dir.parent))
+    try:
+        policy.save_pretrained(staging)
+        preprocessor.save_pretrained(staging)
+        postprocessor.save_pretrained(staging)
+        for name, text in (extra_files or {}).items():
+            (staging / name).write_text(text)
+        old = None
+        if out_dir.exists():
+            old = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.old-", dir=out_dir.parent))
+            out_dir.rename(old / "checkpoint")
+        try:
+            staging.rename(out_dir)
+        except BaseException:
+            if old is not None:
+                (old / "checkpoint").rename(out_dir)  # put the previous checkpoint back
+            raise
+        if old is not None:
+            shutil.rmtree(old, ignore_errors=True)
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+    return out_dir

@@ -1,0 +1,492 @@
+"""Behaviour cloning of LeRobot's own ``ACTPolicy`` on a LeRobotDataset of expert demonstrations.
+
+The loop is ``lerobot-train``'s, for one process and built from the same LeRobot pieces: the dataset with
+``delta_timestamps`` from :func:`~lerobot.datasets.factory.resolve_delta_timestamps`, ``make_policy``,
+``make_pre_post_processors`` with the dataset's statistics, the policy's optimizer preset over
+``get_optim_params``, ``EpisodeAwareSampler`` (sample-exact resume) and LeRobot's training-state files. The
+result is a standard LeRobot checkpoint directory (see :mod:`pacact_sb3.lerobot_bridge`).
+
+Periodic training checkpoints go to ``<out_dir>.training/checkpoints/<step>/`` (``pretrained_model/`` +
+``training_state/``, LeRobot's layout, ``last`` links the newest); tensorboard logs to ``log_dir``.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+import shutil
+import tempfile
+import time
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import torch
+
+from .lerobot_bridge import (
+    check_dataset_matches_env,
+    load_act_checkpoint,
+    policy_features_from_dataset,
+    save_act_checkpoint,
+)
+
+if TYPE_CHECKING:
+    from lerobot.configs.types import PolicyFeature
+    from lerobot.policies.act.configuration_act import ACTConfig
+
+logger = logging.getLogger(__name__)
+PRESET_FILE = "pretrain_preset.json"  # beside LeRobot's training-state files: what a resumed run reuses
+
+
+@dataclass(frozen=True)
+class PretrainPreset:
+    """Every hyperparameter of one behaviour-cloning run (ACT architecture, inputs, optimisation).
+
+    :param name: preset name.
+    :param images: use the dataset's cameras (at the dataset's resolution) as inputs.
+    :param environment_state: use ``observation.environment_state`` (the part's position) as an input.
+    :param steps: optimizer steps.
+    :param batch_size: samples per step.
+    :param lr: AdamW learning rate of everything but the backbone (LeRobot ACT: 1e-5).
+    :param lr_backbone: AdamW learning rate of the ResNet backbone.
+    :param weight_decay: AdamW weight decay.
+    :param grad_clip_norm: gradient-norm clip (LeRobot's AdamW preset: 10).
+    :param chunk_size: K, actions predicted per decision.
+    :param n_action_steps: actions executed from each chunk before the policy replans.
+    :param temporal_ensemble_coeff: LeRobot's temporal ensembling coefficient (needs ``n_action_steps=1``).
+    :param vision_backbone: torchvision ResNet name.
+    :param pretrained_backbone_weights: torchvision weights of the backbone; None (random init) because they
+        would be downloaded at model construction.
+    :param dim_model: transformer width.
+    :param n_heads: attention heads.
+    :param dim_feedforward: transformer feed-forward width.
+    :param n_encoder_layers: transformer encoder layers.
+    :param n_decoder_layers: transformer decoder layers (LeRobot/original ACT: 1 effective layer).
+    :param use_vae: train ACT's CVAE (the latent is zero at inference).
+    :param latent_dim: CVAE latent size.
+    :param n_vae_encoder_layers: CVAE encoder layers.
+    :param kl_weight: weight of the CVAE's KL term.
+    :param dropout: transformer dropout.
+    :param num_workers: DataLoader worker processes.
+    :param cache_items: keep every item the dataset returns in memory, so that only the first epoch pays
+        LeRobotDataset's per-item cost (~7 ms for a 100-step action window on this CPU); for small datasets.
+    :param log_freq: steps between tensorboard/progress-bar loss logs.
+    :param save_freq: steps between resumable training checkpoints (one is always written at the end).
+    """
+
+    name: str
+    images: bool
+    environment_state: bool
+    steps: int
+    batch_size: int = 8
+    lr: float = 1e-5
+    lr_backbone: float = 1e-5
+    weight_decay: float = 1e-4
+    grad_clip_norm: float = 10.0
+    chunk_size: int = 100
+    n_action_steps: int = 10
+    temporal_ensemble_coeff: float | None = None
+    vision_backbone: str = "resnet18"
+    pretrained_backbone_weights: str | None = None
+    dim_model: int = 256
+    n_heads: int = 8
+    dim_feedforward: int = 3200
+    n_encoder_layers: int = 4
+    n_decoder_layers: int = 1
+    use_vae: bool = True
+    latent_dim: int = 32
+    n_vae_encoder_layers: int = 4
+    kl_weight: float = 10.0
+    dropout: float = 0.1
+    num_workers: int = 0
+    cache_items: bool = False
+    log_freq: int = 100
+    save_freq: int = 5_000
+
+    def act_config(
+        self,
+        input_features: dict[str, PolicyFeature],
+        output_features: dict[str, PolicyFeature],
+        device: str = "cpu",
+    ) -> ACTConfig:
+        """LeRobot ``ACTConfig`` of this preset for the given features.
+
+        :param input_features: policy inputs (from :func:`.lerobot_bridge.policy_features_from_dataset`).
+        :param output_features: policy outputs (``action``).
+        :param device: torch device of the policy.
+        """
+        from lerobot.configs.types import NormalizationMode
+        from lerobot.policies.act.configuration_act import ACTConfig
+
+        config = ACTConfig(
+            device=device,
+            input_features=dict(input_features),
+            output_features=dict(output_features),
+            chunk_size=self.chunk_size,
+            n_action_steps=self.n_action_steps,
+            temporal_ensemble_coeff=self.temporal_ensemble_coeff,
+            vision_backbone=self.vision_backbone,
+            pretrained_backbone_weights=self.pretrained_backbone_weights,
+            dim_model=self.dim_model,
+            n_heads=self.n_heads,
+            dim_feedforward=self.dim_feedforward,
+            n_encoder_layers=self.n_encoder_layers,
+            n_decoder_layers=self.n_decoder_layers,
+            use_vae=self.use_vae,
+            latent_dim=self.latent_dim,
+            n_vae_encoder_layers=self.n_vae_encoder_layers,
+            kl_weight=self.kl_weight,
+            dropout=self.dropout,
+            optimizer_lr=self.lr,
+            optimizer_lr_backbone=self.lr_backbone,
+            optimizer_weight_decay=self.weight_decay,
+        )
+        # ACT's default mapping leaves ENV (environment_state) unnormalised; give it the state's treatment.
+        config.normalization_mapping = {**config.normalization_mapping, "ENV": NormalizationMode.MEAN_STD}
+        return config
+
+
+PRESETS: dict[str, PretrainPreset] = {
+    # Paper Sec. "PPO Training Configuration": ResNet-18, 4 x 256 encoder, K=100, c0=10, 200k steps on two
+    # RGB cameras + joints, LeRobot's ACT defaults otherwise (CVAE, batch 8, lr 1e-5). A GPU job.
+    # c0=10 is executed as "predict K=100, run the first 10, replan" (n_action_steps=10): the executed horizon
+    # the paper names and the unit the chunk-level MDP later shortens to c=8. LeRobot's temporal ensembling
+    # (temporal_ensemble_coeff) replans every step and requires n_action_steps=1, so it cannot express c0.
+    "paper": PretrainPreset(
+        name="paper",
+        images=True,
+        environment_state=False,
+        steps=200_000,
+        num_workers=4,
+        log_freq=200,
+        save_freq=20_000,
+    ),
+    # 2 CPU cores: no cameras (joints + the part's position, which ACT accepts instead of images), FFN 1024
+    # and no CVAE (~195 ms per batch-32 step, ENVIRONMENT.md); K=100 and c0=10 kept; ~20 minutes.
+    "cpu": PretrainPreset(
+        name="cpu",
+        images=False,
+        environment_state=True,
+        steps=5_000,
+        batch_size=32,
+        lr=1e-4,
+        lr_backbone=1e-4,
+        dim_feedforward=1024,
+        use_vae=False,
+        cache_items=True,
+        log_freq=50,
+        save_freq=1_000,
+    ),
+    # Tests: a few steps of a tiny transformer (the ResNet-18 backbone is the smallest ACT accepts).
+    "tiny": PretrainPreset(
+        name="tiny",
+        images=True,
+        environment_state=True,
+        steps=4,
+        batch_size=4,
+        lr=1e-3,
+        lr_backbone=1e-3,
+        chunk_size=10,
+        n_action_steps=5,
+        dim_model=32,
+        n_heads=2,
+        dim_feedforward=64,
+        n_encoder_layers=1,
+        use_vae=False,
+        dropout=0.0,
+        cache_items=True,
+        log_freq=1,
+        save_freq=1_000,
+    ),
+}
+
+
+def get_preset(preset: str | PretrainPreset) -> PretrainPreset:
+    """Return a preset by name (or the preset itself).
+
+    :raises ValueError: on an unknown name.
+    """
+    if isinstance(preset, PretrainPreset):
+        return preset
+    if preset not in PRESETS:
+        raise ValueError(f"unknown pretrain preset {preset!r}; known: {sorted(PRESETS)}")
+    return PRESETS[preset]
+
+
+def training_dir(out_dir: str | os.PathLike) -> Path:
+    """Folder of the resumable training checkpoints (and default logs) of the run that writes ``out_dir``."""
+    out_dir = Path(out_dir).expanduser().absolute()
+    return out_dir.with_name(out_dir.name + ".training")
+
+
+def pretrain(
+    dataset_root: str | os.PathLike,
+    out_dir: str | os.PathLike,
+    preset: str | PretrainPreset = "cpu",
+    repo_id: str | None = None,
+    steps: int | None = None,
+    resume: bool = False,
+    seed: int = 0,
+    device: str = "cpu",
+    log_dir: str | os.PathLike | None = None,
+    env_id: str | None = None,
+    env_kwargs: dict[str, Any] | None = None,
+    overwrite: bool = False,
+    num_threads: int | None = None,
+    progress: bool = True,
+) -> Path:
+    """Train LeRobot ACT by behaviour cloning on a local LeRobotDataset and write a LeRobot checkpoint.
+
+    :param dataset_root: LeRobotDataset folder (v3, e.g. from ``pacact collect``); read offline.
+    :param out_dir: checkpoint directory to create (``config.json``, ``model.safetensors``, processors).
+    :param preset: ``"paper"``, ``"cpu"``, ``"tiny"`` or a :class:`PretrainPreset`.
+    :param repo_id: LeRobot repo id of the dataset (only a label offline; default ``local/<folder name>``).
+    :param steps: total optimizer steps (default: the preset's); with ``resume`` the count continues.
+    :param resume: continue from the newest training checkpoint of this ``out_dir``, with the policy,
+        processors, optimizer, RNG, data order and preset saved there (``preset`` is then not used).
+    :param seed: seed of initialisation and data order.
+    :param device: torch device (``"cpu"``, ``"cuda"``).
+    :param log_dir: tensorboard folder (default ``<out_dir>.training/logs``).
+    :param env_id: if given, first check that the dataset matches this env (made with ``env_kwargs``).
+    :param env_kwargs: env constructor arguments for that check.
+    :param overwrite: replace an existing ``out_dir`` and discard previous training checkpoints (unless
+        resuming from them).
+    :param num_threads: torch CPU threads (default: torch's, one per core).
+    :param progress: show a tqdm progress bar.
+    :return: ``out_dir``.
+    :raises ValueError: on an unknown preset, bad ``steps``, or a dataset that does not match ``env_id``.
+    :raises FileNotFoundError: if ``dataset_root`` is not a LeRobot dataset, or ``resume`` finds nothing.
+    :raises FileExistsError: if ``out_dir`` exists (without ``overwrite``), or training checkpoints exist
+        and neither ``resume`` nor ``overwrite`` is set.
+    """
+    # Every check first: none of them needs the dataset's frames or a model.
+    cfg = get_preset(preset)
+    if steps is not None and (isinstance(steps, bool) or not isinstance(steps, int) or steps < 1):
+        raise ValueError(f"steps must be an integer >= 1, got {steps!r}")
+    dataset_root = Path(dataset_root).expanduser().absolute()
+    if not (dataset_root / "meta" / "info.json").is_file():
+        what = (
+            "does not exist" if not dataset_root.exists() else "is not a LeRobot dataset (no meta/info.json)"
+        )
+        raise FileNotFoundError(f"dataset folder {dataset_root} {what}")
+    out_dir = Path(out_dir).expanduser().absolute()
+    if out_dir.exists() and not overwrite:
+        raise FileExistsError(f"{out_dir} already exists; pass overwrite=True to replace it")
+    train_dir = training_dir(out_dir)
+    last = train_dir / "checkpoints" / "last"
+    if resume and not last.exists():
+        raise FileNotFoundError(f"nothing to resume: no training checkpoint at {last}")
+    if resume:  # the interrupted run's hyperparameters; only the total step count may change
+        cfg = PretrainPreset(**_read_json(last / "training_state" / PRESET_FILE))
+    if steps is not None:
+        cfg = replace(cfg, steps=steps)
+    if not resume and (train_dir / "checkpoints").exists():
+        if not overwrite:
+            raise FileExistsError(
+                f"{train_dir} holds checkpoints of an earlier run; pass resume=True to continue it "
+                "or overwrite=True to start over"
+            )
+        shutil.rmtree(train_dir / "checkpoints")
+
+    from lerobot.datasets.factory import resolve_delta_timestamps
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset, LeRobotDatasetMetadata
+
+    repo_id = repo_id or f"local/{dataset_root.name}"
+    meta = LeRobotDatasetMetadata(repo_id, root=dataset_root)
+    if env_id is not None:
+        check_dataset_matches_env(meta, env_id, env_kwargs)
+    input_features, output_features = policy_features_from_dataset(
+        meta.features, images=cfg.images, environment_state=cfg.environment_state
+    )
+    unused = [k for k in meta.video_keys if k not in input_features]
+    if unused:
+        logger.warning("LeRobotDataset decodes every video, also the unused %s: record without them", unused)
+
+    if num_threads is not None:
+        torch.set_num_threads(num_threads)
+    if resume:
+        policy, preprocessor, postprocessor = load_act_checkpoint(last / "pretrained_model", device=device)
+        config = policy.config
+    else:
+        from lerobot.policies.factory import make_policy, make_pre_post_processors
+        from lerobot.utils.random_utils import set_seed
+
+        set_seed(seed)
+        config = cfg.act_config(input_features, output_features, device=device)
+        policy = make_policy(config, ds_meta=meta)
+        preprocessor, postprocessor = make_pre_post_processors(config, dataset_stats=meta.stats)
+
+    dataset = LeRobotDataset(
+        repo_id,
+        root=dataset_root,
+        delta_timestamps=resolve_delta_timestamps(config, meta),
+        video_backend="pyav",  # torchcodec needs a system FFmpeg
+        return_uint8=True,
+    )
+    _train(
+        policy,
+        (preprocessor, postprocessor),
+        dataset,
+        cfg,
+        train_dir,
+        last if resume else None,
+        seed,
+        log_dir,
+        progress,
+    )
+    info = {
+        "preset": asdict(cfg),
+        "dataset": str(dataset_root),
+        "repo_id": repo_id,
+        "episodes": dataset.num_episodes,
+        "frames": dataset.num_frames,
+        "steps": cfg.steps,
+        "final_loss": _read_json(last / "training_state" / "losses.json")["loss"],
+    }
+    return save_act_checkpoint(
+        policy,
+        preprocessor,
+        postprocessor,
+        out_dir,
+        overwrite=overwrite,
+        extra_files={"pretrain_info.json": json.dumps(info, indent=2)},
+    )
+
+
+def _train(
+    policy,
+    processors: tuple,
+    dataset,
+    cfg: PretrainPreset,
+    train_dir: Path,
+    resume_from: Path | None,
+    seed: int,
+    log_dir: str | os.PathLike | None,
+    progress: bool,
+) -> None:
+    """``lerobot-train``'s offline loop for one process; checkpoints to ``train_dir/checkpoints``."""
+    from lerobot.common.train_utils import load_training_state
+    from lerobot.datasets import EpisodeAwareSampler, compute_sampler_state
+    from lerobot.utils.utils import cycle
+    from torch.utils.tensorboard import SummaryWriter
+    from tqdm.auto import tqdm
+
+    config = policy.config
+    preprocessor = processors[0]
+    optimizer = config.get_optimizer_preset().build(policy.get_optim_params())
+    step = 0
+    if resume_from is not None:
+        step, optimizer, _ = load_training_state(resume_from, optimizer, None)
+    if step >= cfg.steps:
+        logger.info("the checkpoint is at step %d >= steps=%d: nothing to train", step, cfg.steps)
+        return
+
+    sampler = EpisodeAwareSampler(
+        dataset.meta.episodes["dataset_from_index"],
+        dataset.meta.episodes["dataset_to_index"],
+        episode_indices_to_use=dataset.episodes,
+        shuffle=True,
+        seed=seed,
+        absolute_to_relative_idx=dataset.absolute_to_relative_idx,
+    )
+    if step > 0:
+        sampler.load_state_dict(compute_sampler_state(step, len(sampler), cfg.batch_size, 1))
+    device = torch.device(config.device)
+    dataloader = torch.utils.data.DataLoader(
+        _ItemCache(dataset) if cfg.cache_items else dataset,
+        batch_size=cfg.batch_size,
+        sampler=sampler,
+        num_workers=cfg.num_workers,
+        pin_memory=device.type == "cuda",
+        persistent_workers=cfg.num_workers > 0,
+    )
+    batches = cycle(dataloader)
+    writer = SummaryWriter(str(log_dir or train_dir / "logs"), purge_step=step or None)
+    policy.train()
+    window: dict[str, list[float]] = {}
+    logged: dict[str, float] = {}
+    bar = tqdm(
+        total=cfg.steps, initial=step, desc=f"pretrain ACT ({cfg.name})", unit="step", disable=not progress
+    )
+    start = time.perf_counter()
+    try:
+        while step < cfg.steps:
+            batch = next(batches)
+            for key in dataset.meta.camera_keys:
+                if key in batch and batch[key].dtype == torch.uint8:
+                    batch[key] = batch[key].to(torch.float32) / 255.0
+            loss, loss_dict = policy.forward(preprocessor(batch))
+            loss.backward()
+            grad_norm = torch.nn.utils.clip_grad_norm_(policy.parameters(), cfg.grad_clip_norm)
+            optimizer.step()
+            optimizer.zero_grad()
+            step += 1
+            bar.update(1)
+
+            for key, value in {"loss": loss.item(), "grad_norm": grad_norm.item(), **loss_dict}.items():
+                window.setdefault(key, []).append(float(value))
+            if step % cfg.log_freq == 0 or step == cfg.steps:
+                means = {key: sum(values) / len(values) for key, values in window.items()}
+                for key, value in means.items():
+                    writer.add_scalar(f"pretrain/{key}", value, step)
+                writer.add_scalar(
+                    "pretrain/steps_per_s", len(window["loss"]) / (time.perf_counter() - start), step
+                )
+                bar.set_postfix(loss=f"{means['loss']:.4f}")
+                window, start, logged = {}, time.perf_counter(), means
+            if step % cfg.save_freq == 0 or step == cfg.steps:
+                _save_training_checkpoint(train_dir, step, cfg, policy, processors, optimizer, logged)
+                policy.train()
+    finally:
+        bar.close()
+        writer.close()
+
+
+class _ItemCache(torch.utils.data.Dataset):
+    """Every item of ``dataset`` (decoded, action window included) kept after its first read."""
+
+    def __init__(self, dataset: torch.utils.data.Dataset) -> None:
+        self.dataset = dataset
+        self.items: dict[int, dict] = {}
+
+    def __len__(self) -> int:
+        return len(self.dataset)
+
+    def __getitem__(self, idx: int) -> dict:
+        if idx not in self.items:
+            self.items[idx] = self.dataset[idx]
+        return self.items[idx]
+
+
+def _save_training_checkpoint(
+    train_dir: Path, step: int, cfg: PretrainPreset, policy, processors: tuple, optimizer, losses: dict
+) -> None:
+    """Write ``checkpoints/<step>`` atomically, point ``last`` at it and delete the older ones.
+
+    ``losses`` (the last logged window means) go to ``training_state/losses.json``.
+    """
+    from lerobot.common.train_utils import get_step_identifier, save_training_state, update_last_checkpoint
+
+    root = train_dir / "checkpoints"
+    root.mkdir(parents=True, exist_ok=True)
+    final = root / get_step_identifier(step, cfg.steps)
+    staging = Path(tempfile.mkdtemp(prefix=f".{final.name}.tmp-", dir=root))
+    try:
+        save_act_checkpoint(policy, *processors, staging / "pretrained_model")
+        save_training_state(staging, step, optimizer, batch_size=cfg.batch_size, num_processes=1)
+        (staging / "training_state" / "losses.json").write_text(json.dumps({"step": step, **losses}))
+        (staging / "training_state" / PRESET_FILE).write_text(json.dumps(asdict(cfg), indent=2))
+        if final.exists():
+            shutil.rmtree(final)
+        staging.rename(final)
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+    update_last_checkpoint(final)
+    for old in root.iterdir():
+        if old.name not in (final.name, "last") and not old.name.startswith("."):
+            shutil.rmtree(old, ignore_errors=True)
+
+
+def _read_json(path: Path) -> dict:
+    return json.loads(path.read_text())

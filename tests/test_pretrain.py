@@ -1,0 +1,177 @@
+"""Behaviour cloning through LeRobot: tiny runs on tiny recorded datasets, offline."""
+
+import json
+import os
+import re
+import shutil
+
+os.environ["HF_HUB_OFFLINE"] = "1"  # before huggingface_hub is imported: any download attempt fails loudly
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+from lerobot.datasets.lerobot_dataset import LeRobotDatasetMetadata
+from lerobot.policies.act.modeling_act import ACTPolicy
+from lerobot.policies.factory import make_pre_post_processors
+from pacact_envs.recording import record_dataset
+
+import pacact_sb3  # noqa: F401  (registers the env ids)
+from pacact_sb3.lerobot_bridge import env_kwargs_from_features, load_act_checkpoint, observation_to_batch
+from pacact_sb3.pretrain import PRESETS, check_dataset_matches_env, get_preset, pretrain, training_dir
+
+ENV_ID = "MetalTouch-Contour-v0"
+
+
+@pytest.fixture(scope="module")
+def state_dataset(tmp_path_factory):
+    root = tmp_path_factory.mktemp("data") / "state"
+    record_dataset(ENV_ID, 2, root, cameras=(), environment_state=True)
+    return root
+
+
+@pytest.fixture(scope="module")
+def image_dataset(tmp_path_factory):
+    root = tmp_path_factory.mktemp("data") / "images"
+    record_dataset(ENV_ID, 1, root, image_size=32)
+    return root
+
+
+def _training_step(out_dir) -> int:
+    state = training_dir(out_dir) / "checkpoints" / "last" / "training_state" / "training_step.json"
+    return json.loads(state.read_text())["step"]
+
+
+def _act_in_env(checkpoint) -> np.ndarray:
+    """One real env step driven by the checkpoint through its processors, as evaluation runs it."""
+    policy, preprocessor, postprocessor = load_act_checkpoint(checkpoint)
+    env = gym.make(ENV_ID, **env_kwargs_from_features(policy.config.input_features))
+    try:
+        obs, _ = env.reset(seed=0)
+        policy.reset()
+        action = postprocessor(policy.select_action(preprocessor(observation_to_batch(obs))))
+        action = action.squeeze(0).numpy()
+        env.step(action)
+    finally:
+        env.close()
+    return action
+
+
+def test_tiny_pretrain_writes_a_lerobot_checkpoint(state_dataset, tmp_path):
+    out = pretrain(state_dataset, tmp_path / "act", preset="tiny", steps=2, progress=False)
+    for name in ("config.json", "model.safetensors", "policy_preprocessor.json", "policy_postprocessor.json"):
+        assert (out / name).is_file()
+    # LeRobot's own loaders, offline.
+    policy = ACTPolicy.from_pretrained(out)
+    assert not policy.config.pretrained_backbone_weights
+    assert set(policy.config.input_features) == {"observation.state", "observation.environment_state"}
+    preprocessor, _ = make_pre_post_processors(policy.config, pretrained_path=str(out))
+    normalizer = next(s for s in preprocessor.steps if type(s).__name__ == "NormalizerProcessorStep")
+    meta = LeRobotDatasetMetadata("local/state", root=state_dataset)
+    np.testing.assert_allclose(np.asarray(normalizer.stats["action"]["mean"]), meta.stats["action"]["mean"], rtol=1e-6)
+    assert "observation.environment_state" in normalizer.stats  # ENV is normalised too
+
+    action = _act_in_env(out)
+    assert action.shape == (6,) and np.all(np.isfinite(action))
+    assert json.loads((out / "pretrain_info.json").read_text())["steps"] == 2
+    assert list((training_dir(out) / "logs").glob("events.out.tfevents.*"))
+
+
+def test_tiny_pretrain_on_cameras(image_dataset, tmp_path):
+    out = pretrain(image_dataset, tmp_path / "act", preset="tiny", steps=1, progress=False)
+    config = ACTPolicy.from_pretrained(out).config
+    assert config.input_features["observation.images.front"].shape == (3, 32, 32)
+    assert "observation.force" not in config.input_features  # data, never an input
+    assert _act_in_env(out).shape == (6,)
+
+
+def test_resume_continues_the_step_count(state_dataset, tmp_path):
+    out = tmp_path / "act"
+    pretrain(state_dataset, out, preset="tiny", steps=2, progress=False)
+    assert _training_step(out) == 2
+    shutil.rmtree(out)  # as if the run had crashed before its final checkpoint
+    with pytest.raises(FileExistsError, match="resume=True"):
+        pretrain(state_dataset, out, preset="tiny", steps=4, progress=False)
+    pretrain(state_dataset, out, preset="tiny", steps=4, resume=True, progress=False)
+    assert _training_step(out) == 4
+    assert json.loads((out / "pretrain_info.json").read_text())["steps"] == 4
+    assert len(list((training_dir(out) / "checkpoints").iterdir())) == 2  # the newest one and ``last``
+
+
+def test_resume_without_checkpoint_raises(state_dataset, tmp_path):
+    with pytest.raises(FileNotFoundError, match="nothing to resume"):
+        pretrain(state_dataset, tmp_path / "act", preset="tiny", resume=True, progress=False)
+
+
+def test_existing_out_dir_is_never_overwritten(state_dataset, tmp_path):
+    out = tmp_path / "act"
+    out.mkdir()
+    (out / "keep.txt").write_text("mine")
+    with pytest.raises(FileExistsError, match="overwrite=True"):
+        pretrain(state_dataset, out, preset="tiny", progress=False)
+    assert (out / "keep.txt").read_text() == "mine"
+
+
+def test_missing_dataset_raises(tmp_path):
+    missing = tmp_path / "no_such_dataset"
+    with pytest.raises(FileNotFoundError, match=re.escape(str(missing))):
+        pretrain(missing, tmp_path / "act", preset="tiny")
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(FileNotFoundError, match="not a LeRobot dataset"):
+        pretrain(tmp_path / "empty", tmp_path / "act", preset="tiny")
+
+
+def test_dataset_env_mismatch_names_the_key(state_dataset, image_dataset, tmp_path):
+    state_meta = LeRobotDatasetMetadata("local/state", root=state_dataset)
+    check_dataset_matches_env(state_meta, ENV_ID, {"cameras": (), "environment_state": True})
+    with pytest.raises(ValueError, match="observation.environment_state"):
+        check_dataset_matches_env(state_meta, ENV_ID, {"cameras": ()})
+    with pytest.raises(ValueError, match="observation.images.front"):
+        check_dataset_matches_env(state_meta, ENV_ID, {"environment_state": True})
+    image_meta = LeRobotDatasetMetadata("local/images", root=image_dataset)
+    check_dataset_matches_env(image_meta, ENV_ID, {"image_size": 32})
+    with pytest.raises(ValueError, match=r"'observation.images.front'.*\(3, 32, 32\).*\(3, 48, 48\)"):
+        check_dataset_matches_env(image_meta, ENV_ID, {"image_size": 48})
+    with pytest.raises(ValueError, match="'task'"):
+        check_dataset_matches_env(image_meta, "MetalTouch-Diamond-v0", {"image_size": 32})
+    # pretrain checks before any training: nothing is written.
+    with pytest.raises(ValueError, match="observation.environment_state"):
+        pretrain(state_dataset, tmp_path / "act", preset="tiny", env_id=ENV_ID, env_kwargs={"cameras": ()})
+    assert not (tmp_path / "act").exists() and not training_dir(tmp_path / "act").exists()
+
+
+def test_preset_inputs_must_leave_act_an_image_or_environment_state(state_dataset, tmp_path):
+    with pytest.raises(ValueError, match="at least one camera or 'observation.environment_state'"):
+        pretrain(state_dataset, tmp_path / "act", preset="paper")  # paper: cameras only, none recorded
+
+
+def test_unknown_preset_raises(state_dataset, tmp_path):
+    with pytest.raises(ValueError, match="unknown pretrain preset 'huge'.*cpu"):
+        pretrain(state_dataset, tmp_path / "act", preset="huge")
+    with pytest.raises(ValueError, match="steps"):
+        pretrain(state_dataset, tmp_path / "act", preset="tiny", steps=0)
+
+
+def test_presets_follow_the_paper():
+    paper, cpu = get_preset("paper"), PRESETS["cpu"]
+    assert (paper.vision_backbone, paper.n_encoder_layers, paper.dim_model) == ("resnet18", 4, 256)
+    assert (paper.chunk_size, paper.n_action_steps, paper.steps, paper.images) == (100, 10, 200_000, True)
+    assert (cpu.chunk_size, cpu.n_action_steps, cpu.dim_feedforward) == (100, 10, 1024)
+    for preset in PRESETS.values():
+        assert preset.pretrained_backbone_weights is None  # never a download
+        preset.act_config({}, {})  # a valid ACTConfig (features are checked by the policy, not the config)
+
+
+def test_observation_to_batch_matches_lerobot_env_preprocessing():
+    from lerobot.envs.utils import preprocess_observation
+
+    rng = np.random.default_rng(0)
+    image = rng.integers(0, 256, size=(8, 10, 3), dtype=np.uint8)
+    state = rng.standard_normal(6).astype(np.float32)
+    batch = observation_to_batch({"observation.images.front": image, "observation.state": state})
+    reference = preprocess_observation({"pixels": {"front": image}, "agent_pos": state})
+    assert batch["observation.images.front"].shape == (1, 3, 8, 10)
+    torch.testing.assert_close(batch["observation.images.front"], reference["observation.images.front"])
+    torch.testing.assert_close(batch["observation.state"], reference["observation.state"])
+    with pytest.raises(ValueError, match="uint8"):
+        observation_to_batch({"observation.images.front": image.astype(np.float32)})
