@@ -1,0 +1,308 @@
+"""PAC-ACT networks built from LeRobot's own ACT modules (paper: ACT-transferred Actor-Critic).
+
+* :class:`ACTChunkActor` — the pretrained ACT (ResNet backbone, transformer encoder, decoder, action head) with
+  the CVAE removed (latent fixed at zero, exactly what ``ACTPolicy.predict_action_chunk`` does), returning the
+  first ``c`` of its ``K`` actions, flattened, **in env units**. It is the Gaussian mean μ_θ(s), and (frozen)
+  the baseline μ_base(s).
+* :class:`ACTEncoderCritic` — an independent copy of the visual encoder + transformer encoder, mean-pooled,
+  then an MLP 256→256→1 (ReLU). :class:`ACTFlatDecoderCritic` is the ablation that keeps the decoder.
+* :class:`ACTInputs` — raw env observation tensors → LeRobot batch, applying the checkpoint's own
+  normalisation (the saved ``NormalizerProcessorStep``) exactly once.
+
+Every network takes *raw* observations (images 0..255, H×W×3 or 3×H×W; joint angles in rad).
+"""
+
+from __future__ import annotations
+
+import copy
+import warnings
+from collections.abc import Mapping
+
+import torch
+from torch import Tensor, nn
+
+OBS_IMAGES_PREFIX = "observation.images."
+
+
+def find_normalizers(preprocessor, postprocessor):
+    """The ``NormalizerProcessorStep`` of a LeRobot preprocessor and the ``UnnormalizerProcessorStep`` of its
+    postprocessor (LeRobot's own transforms, reused so normalisation is bit-identical to the checkpoint's).
+
+    :raises ValueError: if either pipeline lacks its (un)normalizer step.
+    """
+    from lerobot.processor import NormalizerProcessorStep, UnnormalizerProcessorStep
+
+    norm = [s for s in preprocessor.steps if isinstance(s, NormalizerProcessorStep)]
+    unnorm = [s for s in postprocessor.steps if isinstance(s, UnnormalizerProcessorStep)]
+    if len(norm) != 1 or len(unnorm) != 1:
+        raise ValueError("expected one NormalizerProcessorStep in the preprocessor and one "
+                         f"UnnormalizerProcessorStep in the postprocessor, got {len(norm)} and {len(unnorm)}")
+    return norm[0], unnorm[0]
+
+
+class ACTInputs:
+    """Raw observation tensors (as SB3 or the env give them) → the normalised batch ACT's modules expect.
+
+    Images: 0..255 (uint8 or float), channel-last (env) or channel-first (after SB3's ``VecTransposeImage``) →
+    float 3×H×W in [0, 1] (as ``lerobot_bridge.observation_to_batch``) → the checkpoint's normaliser.
+
+    :param config: the ACT config (its ``input_features`` select the keys).
+    :param normalizer: the checkpoint's ``NormalizerProcessorStep``.
+    """
+
+    def __init__(self, config, normalizer) -> None:
+        self.keys = list(config.input_features)
+        self.image_keys = list(config.image_features)
+        self.normalizer = normalizer
+
+    def __call__(self, obs: Mapping[str, Tensor]) -> dict[str, Tensor]:
+        batch: dict[str, Tensor] = {}
+        for key in self.keys:
+            x = torch.as_tensor(obs[key])
+            if key in self.image_keys:
+                if x.ndim == 3:
+                    x = x.unsqueeze(0)
+                if x.shape[-1] == 3 and x.shape[1] != 3:
+                    x = x.permute(0, 3, 1, 2)
+                x = x.to(torch.float32).div(255.0).contiguous()  # NCHW-contiguous: 10x faster convs on CPU
+            else:
+                x = x.to(torch.float32)
+                x = x.unsqueeze(0) if x.ndim == 1 else x
+            batch[key] = x
+        batch = self.normalizer._normalize_observation(batch, inverse=False)
+        if self.image_keys:
+            batch["observation.images"] = [batch[k] for k in self.image_keys]  # as ACTPolicy does
+        return batch
+
+
+def strip_cvae(model: nn.Module) -> nn.Module:
+    """Delete the CVAE (VAE encoder and its projections) from an ``ACT`` module; with it gone and the module in
+    eval mode, ACT's forward feeds a zero latent, as LeRobot does at inference."""
+    for name in ("vae_encoder", "vae_encoder_cls_embed", "vae_encoder_robot_state_input_proj",
+                 "vae_encoder_action_input_proj", "vae_encoder_latent_output_proj"):
+        if hasattr(model, name):
+            delattr(model, name)
+    if "vae_encoder_pos_enc" in model._buffers:
+        del model._buffers["vae_encoder_pos_enc"]
+    return model
+
+
+def disable_dropout(module: nn.Module) -> nn.Module:
+    """Dropout off everywhere (PPO needs π_θ(a|s) = π_old(a|s) at θ = θ_old, so the policy must be
+    deterministic given s); also works if someone calls ``.train()``."""
+    for m in module.modules():
+        if isinstance(m, nn.Dropout):
+            m.p = 0.0
+        if isinstance(m, nn.MultiheadAttention):
+            m.dropout = 0.0
+    return module
+
+
+class ACTChunkActor(nn.Module):
+    """μ_θ(s): the first ``n_actions`` actions of ACT's chunk, flattened, in env units.
+
+    # Eq. (4): μ_θ(s) = ACT_backbone(s): the CVAE is removed, latent z = 0 (``keep_cvae=False``)
+
+    :param act: an ``lerobot.policies.act.modeling_act.ACT`` module (copied, never shared).
+    :param config: its ``ACTConfig``.
+    :param inputs: the :class:`ACTInputs` of the checkpoint.
+    :param unnormalizer: the checkpoint's ``UnnormalizerProcessorStep`` (actions back to env units).
+    :param n_actions: c, the executed chunk length (≤ ``config.chunk_size``).
+    :param keep_cvae: ablation: keep the CVAE and sample z ~ N(0, I) at every forward.
+    """
+
+    def __init__(self, act: nn.Module, config, inputs: ACTInputs, unnormalizer, n_actions: int,
+                 keep_cvae: bool = False) -> None:
+        super().__init__()
+        if not 1 <= n_actions <= config.chunk_size:
+            raise ValueError(f"chunk length c={n_actions} must be in [1, the checkpoint's chunk_size="
+                             f"{config.chunk_size}]")
+        self.act = copy.deepcopy(act)
+        self.config, self.inputs, self.unnormalizer = config, inputs, unnormalizer
+        self.n_actions, self.keep_cvae = n_actions, keep_cvae
+        if keep_cvae:
+            if not config.use_vae:
+                raise ValueError("keep_cvae=True needs a checkpoint trained with use_vae=True")
+            # Ablation: replace the zero latent that ACT.forward feeds at inference by z ~ N(0, I).
+            self.act.encoder_latent_input_proj.register_forward_pre_hook(lambda _m, a: (torch.randn_like(a[0]),))
+        else:
+            strip_cvae(self.act)
+        disable_dropout(self.act.eval())
+
+    def train(self, mode: bool = True) -> ACTChunkActor:
+        super().train(mode)
+        self.act.eval()  # dropout stays off and ACT never takes its training-only CVAE branch
+        return self
+
+    def forward(self, obs: Mapping[str, Tensor]) -> Tensor:
+        actions = self.act(self.inputs(obs))[0][:, : self.n_actions]  # LeRobot's own ACT.forward
+        actions = self.unnormalizer._normalize_action(actions, inverse=True)  # back to env units (rad)
+        return actions.flatten(1)
+
+    @torch.no_grad()
+    def predict(self, obs: Mapping[str, Tensor]) -> Tensor:
+        """(B, c·d_a) chunk without gradients."""
+        return self(obs)
+
+
+def encode_observation(act: nn.Module, batch: dict[str, Tensor]) -> Tensor:
+    """ACT's transformer-encoder output (S, B, D) for a normalised batch, latent = 0.
+
+    Mirrors ``ACT.forward`` (lerobot 0.6.1) up to ``self.encoder``; tests check it against the full model.
+    """
+    config = act.config
+    state = batch["observation.state"]
+    latent = torch.zeros(state.shape[0], config.latent_dim, dtype=state.dtype, device=state.device)
+    tokens = [act.encoder_latent_input_proj(latent)]
+    pos = list(act.encoder_1d_feature_pos_embed.weight.unsqueeze(1))
+    if config.robot_state_feature:
+        tokens.append(act.encoder_robot_state_input_proj(state))
+    if config.env_state_feature:
+        tokens.append(act.encoder_env_state_input_proj(batch["observation.environment_state"]))
+    for img in batch.get("observation.images", []):
+        features = act.backbone(img)["feature_map"]
+        cam_pos = act.encoder_cam_feat_pos_embed(features).to(dtype=features.dtype)
+        features = act.encoder_img_feat_input_proj(features)
+        tokens.extend(list(features.flatten(2).permute(2, 0, 1)))  # (h w) b c
+        pos.extend(list(cam_pos.flatten(2).permute(2, 0, 1)))
+    return act.encoder(torch.stack(tokens, 0), pos_embed=torch.stack(pos, 0))
+
+
+def value_mlp(in_dim: int, hidden: tuple[int, ...] = (256, 256)) -> nn.Sequential:
+    """Value head: Linear-ReLU per hidden layer, then Linear → 1; orthogonal init (SB3's gains) on it only."""
+    layers: list[nn.Module] = []
+    for width in hidden:
+        layers += [nn.Linear(in_dim, width), nn.ReLU()]
+        in_dim = width
+    layers.append(nn.Linear(in_dim, 1))
+    for layer in layers:
+        if isinstance(layer, nn.Linear):
+            gain = 1.0 if layer.out_features == 1 else 2**0.5
+            nn.init.orthogonal_(layer.weight, gain=gain)
+            nn.init.zeros_(layer.bias)
+    return nn.Sequential(*layers)
+
+
+class ACTEncoderCritic(nn.Module):
+    """V(s) = MLP(pool(ACT_encoder(s))) with an independent copy of the visual + transformer encoder.
+
+    # Eq. (5): V(s) = MLP(pool(ACT_encoder(s))): mean-pool over encoder tokens, MLP 256→256→1 (ReLU)
+    """
+
+    def __init__(self, act: nn.Module, inputs: ACTInputs, hidden: tuple[int, ...] = (256, 256)) -> None:
+        super().__init__()
+        self.act = strip_cvae(copy.deepcopy(act))
+        for name in ("decoder", "decoder_pos_embed", "action_head"):
+            delattr(self.act, name)
+        disable_dropout(self.act.eval())
+        self.inputs = inputs
+        self.value_head = value_mlp(self.act.config.dim_model, hidden)
+
+    def train(self, mode: bool = True) -> ACTEncoderCritic:
+        super().train(mode)
+        self.act.eval()  # dropout stays off and ACT never takes its training-only CVAE branch
+        return self
+
+    def forward(self, obs: Mapping[str, Tensor]) -> Tensor:
+        encoded = encode_observation(self.act, self.inputs(obs))  # (S, B, D)
+        return self.value_head(encoded.mean(dim=0))
+
+
+class ACTFlatDecoderCritic(nn.Module):
+    """Ablation ``critic="flat_decoder"``: a full ACT copy (decoder kept); the decoded K×d_a sequence
+    (normalised units) is flattened into the value MLP."""
+
+    def __init__(self, act: nn.Module, inputs: ACTInputs, hidden: tuple[int, ...] = (256, 256)) -> None:
+        super().__init__()
+        self.act = disable_dropout(strip_cvae(copy.deepcopy(act)).eval())
+        self.inputs = inputs
+        config = self.act.config
+        self.value_head = value_mlp(config.chunk_size * config.action_feature.shape[0], hidden)
+
+    def train(self, mode: bool = True) -> ACTFlatDecoderCritic:
+        super().train(mode)
+        self.act.eval()  # dropout stays off and ACT never takes its training-only CVAE branch
+        return self
+
+    def forward(self, obs: Mapping[str, Tensor]) -> Tensor:
+        return self.value_head(self.act(self.inputs(obs))[0].flatten(1))
+
+
+# ------------------------------------------------------------------------------------------ construction
+def load_act(source, dataset_stats: Mapping | None = None):
+    """``(policy, preprocessor, postprocessor)`` from a checkpoint dir, a ``(policy, pre, post)`` tuple, a bare
+    ``ACTConfig`` (random weights; processors from ``dataset_stats`` or identity) or an ``ACTPolicy`` alone
+    (identity normalisation)."""
+    from lerobot.policies.act.configuration_act import ACTConfig
+    from lerobot.policies.act.modeling_act import ACTPolicy
+    from lerobot.policies.factory import make_pre_post_processors
+
+    if isinstance(source, tuple) and len(source) == 3:
+        return source
+    if isinstance(source, ACTConfig | ACTPolicy):
+        policy = source if isinstance(source, ACTPolicy) else ACTPolicy(copy.deepcopy(source))
+        pre, post = make_pre_post_processors(policy.config, dataset_stats=dataset_stats)
+        return policy, pre, post
+    from .lerobot_bridge import load_act_checkpoint
+
+    return load_act_checkpoint(source, device="cpu")
+
+
+def check_act_fits(config, observation_space, action_dim: int, n_actions: int) -> None:
+    """Clear construction errors: action size, chunk length, observation keys and shapes.
+
+    :param config: the checkpoint's ``ACTConfig``.
+    :param observation_space: the env's ``spaces.Dict`` (images channel-last or channel-first).
+    :param action_dim: the env's per-step action size d_a.
+    :param n_actions: the chunk length c.
+    :raises ValueError: naming what does not fit.
+    """
+    ckpt_dim = config.action_feature.shape[0]
+    if ckpt_dim != action_dim:
+        raise ValueError(f"the checkpoint's action size is {ckpt_dim} but the env's action size is {action_dim}")
+    if n_actions > config.chunk_size:
+        raise ValueError(f"chunk length c={n_actions} exceeds the checkpoint's chunk_size={config.chunk_size}")
+    spaces_ = getattr(observation_space, "spaces", None)
+    if spaces_ is None:
+        raise ValueError(f"ACT needs a Dict observation space with LeRobot keys, got {observation_space}")
+    for key, feature in config.input_features.items():
+        if key not in spaces_:
+            raise ValueError(f"the checkpoint needs observation {key!r} but the env does not provide it "
+                             f"(env has {sorted(spaces_)})")
+        shape, want = tuple(spaces_[key].shape), tuple(feature.shape)
+        if key.startswith(OBS_IMAGES_PREFIX):
+            ok = shape == want or shape == (want[1], want[2], want[0])
+        else:
+            ok = shape == want
+        if not ok:
+            raise ValueError(f"{key!r}: the checkpoint expects shape {want} (C x H x W for images), env gives {shape}")
+
+
+def build_actor(source, n_actions: int, keep_cvae: bool = False, dataset_stats: Mapping | None = None):
+    """:class:`ACTChunkActor` + what it was built from: ``(actor, policy, preprocessor, postprocessor)``."""
+    policy, pre, post = load_act(source, dataset_stats)
+    norm, unnorm = find_normalizers(pre, post)
+    actor = ACTChunkActor(policy.model, policy.config, ACTInputs(policy.config, norm), unnorm, n_actions, keep_cvae)
+    return actor, policy, pre, post
+
+
+def frozen(module: nn.Module, optimize: bool = True) -> nn.Module:
+    """The never-trained baseline: no gradients, eval mode; its ResNet backbone TorchScript-frozen for inference.
+
+    ``torch.jit.freeze`` + ``optimize_for_inference`` (weights folded as constants, oneDNN convs) made the
+    baseline's forward ~25% faster on 2 CPU cores (96 px, two cameras, batch 4); outputs differ by ~1e-7 rad.
+    """
+    for p in module.parameters():
+        p.requires_grad_(False)
+    module.eval()
+    act = getattr(module, "act", None)
+    if optimize and isinstance(act, nn.Module) and hasattr(act, "backbone"):
+        shape = next(iter(act.config.image_features.values())).shape
+        example = torch.zeros(1, *shape)
+        try:
+            with torch.no_grad():
+                traced = torch.jit.trace(act.backbone, example, strict=False)
+                act.backbone = torch.jit.optimize_for_inference(torch.jit.freeze(traced))
+        except Exception as err:  # pragma: no cover - fall back to eager on exotic backbones
+            warnings.warn(f"baseline backbone kept in eager mode ({err})", stacklevel=2)
+    return module

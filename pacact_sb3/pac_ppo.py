@@ -1,0 +1,266 @@
+"""PACPPO: chunk-level PPO with the hybrid KL constraint (paper: Hybrid KL-Regularized Policy Optimization,
+Algorithm 1).
+
+Differences from SB3's PPO, and nothing else:
+
+* ``gamma`` is the paper's step-wise γ; GAE and time-out bootstrapping use Γ = γ^c with c read from the
+  env's :class:`~pacact_sb3.ChunkStepWrapper` (``self.gamma`` holds Γ, ``self.step_gamma`` holds γ).
+* ``train()`` adds β1·D̂_KL(π_old ‖ π_θ) to the loss. Estimator: Schulman's k3,
+  KL ≈ E_{a~π_old}[(ρ − 1) − log ρ] with ρ = π_θ(a|s)/π_old(a|s) over the chunk's c·d_a dims (the
+  rollout's log-probs are all it needs; unbiased, ≥ 0, differentiable, exactly 0 at θ = θ_old). The
+  closed form for two diagonal Gaussians would need π_old's means, which SB3's buffer does not keep.
+* The baseline penalty of Algorithm 1 (d = ‖μ_θ(s) − μ_base(s)‖², r = R_env − β2·d) is computed in the
+  rollout, batched across all envs, with the policy mean — unless the wrapper already applies its own.
+  The frozen baseline is rebuilt from ``policy.pretrained_path`` on the first ``learn()``, never pickled.
+* Separate learning rates per optimizer group (actor ``learning_rate``, critic × ``critic_lr_scale``).
+* Logs: ``rollout/baseline_penalty``, ``rollout/env_reward``, ``rollout/force_*``, ``rollout/success_rate``
+  (SB3), ``train/kl``, ``train/kl_penalty``, ``train/log_std`` + PPO's losses and clip fraction.
+"""
+
+from __future__ import annotations
+
+import copy
+import time
+import warnings
+from typing import Any, ClassVar
+
+import numpy as np
+import torch as th
+from gymnasium import spaces
+from stable_baselines3 import PPO
+from stable_baselines3.common.callbacks import BaseCallback, CallbackList
+from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
+from stable_baselines3.common.utils import explained_variance
+from torch.nn import functional as F
+
+from .evaluation.metrics import force_safety_stats
+from .networks import build_actor, frozen
+from .policies import ACTActorCriticPolicy
+
+
+def kl_k3(log_prob: th.Tensor, old_log_prob: th.Tensor) -> th.Tensor:
+    """k3 estimate of KL(π_old ‖ π_θ) per sample, from log-probs of actions drawn from π_old."""
+    log_ratio = log_prob - old_log_prob
+    return th.exp(log_ratio) - 1.0 - log_ratio  # Eq. (8): D̂_KL(π_old‖π_θ), k3 estimator
+
+
+class BaselinePenalty(BaseCallback):
+    """Rollout hook of :class:`PACPPO`: batched baseline penalty (when the env has none) and rollout stats."""
+
+    def _on_rollout_start(self) -> None:
+        self.penalties: list[np.ndarray] = []
+        self.env_rewards: list[float] = []
+        self.traces = [[] for _ in range(self.training_env.num_envs)]
+        self.finished: list[np.ndarray] = []
+        self.baseline_s = 0.0
+        self.start = time.perf_counter()
+
+    def _on_step(self) -> bool:
+        model: PACPPO = self.model  # type: ignore[assignment]
+        rewards, infos, dones = self.locals["rewards"], self.locals["infos"], self.locals["dones"]
+        if model.batched_baseline:
+            t0 = time.perf_counter()
+            with th.no_grad():
+                mu_base = model.baseline_actor(self.locals["obs_tensor"])
+                # Algorithm 1: d = ‖μ_θ(s) − μ_base(s)‖² with the policy mean, all envs in one batch
+                d = (model.policy.last_mean - mu_base).pow(2).sum(dim=1).cpu().numpy()
+            penalty = model.beta2 * d
+            rewards -= penalty.astype(rewards.dtype)  # Eq. (9) (r'_t): r = R_env − β2·d, in place (SB3's buffer)
+            self.baseline_s += time.perf_counter() - t0
+        else:
+            penalty = np.array([info.get("baseline_penalty", 0.0) for info in infos])
+        self.penalties.append(penalty)
+        for i, info in enumerate(infos):
+            info["baseline_penalty"] = float(penalty[i])
+            self.env_rewards.append(float(info.get("env_reward", np.nan)))
+            self.traces[i].extend(info.get("forces", ()))
+            if dones[i]:
+                self.finished.append(np.asarray(self.traces[i]))
+                self.traces[i] = []
+        return True
+
+    def _on_rollout_end(self) -> None:
+        self.logger.record("rollout/baseline_penalty", float(np.mean(self.penalties)))
+        self.logger.record("rollout/env_reward", float(np.nanmean(self.env_rewards)))
+        total = time.perf_counter() - self.start
+        self.logger.record("rollout/baseline_time_share", self.baseline_s / max(total, 1e-9))
+        traces = self.finished + [np.asarray(t) for t in self.traces if t]
+        if traces:
+            for key, value in force_safety_stats(traces, horizon=None).items():
+                self.logger.record(f"rollout/force_{key}", value)
+
+
+class PACPPO(PPO):
+    """Chunk-level PPO for ACT policies (paper defaults).
+
+    :param policy: ``"ACTPolicy"`` or :class:`~pacact_sb3.ACTActorCriticPolicy` (with ``policy_kwargs=
+        dict(pretrained_path=CKPT_DIR)``).
+    :param env: envs wrapped in :class:`~pacact_sb3.ChunkStepWrapper` (paper: 16 of them).
+    :param learning_rate: actor lr (paper 1e-6); the critic's is this × ``policy_kwargs["critic_lr_scale"]``.
+    :param n_steps: chunk steps per env per rollout.
+    :param batch_size: minibatch size (paper 32).
+    :param n_epochs: PPO epochs (paper 8).
+    :param gamma: the step-wise discount γ (paper 0.99); GAE uses Γ = γ^c.
+    :param beta1: β1, weight of the KL(π_old ‖ π_θ) loss term (paper 3.0).
+    :param beta2: β2, weight of the batched baseline penalty (paper 2.0); ignored where the wrapper
+        penalises itself.
+    :param kwargs: everything else :class:`stable_baselines3.PPO` takes.
+    """
+
+    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {**PPO.policy_aliases, "ACTPolicy": ACTActorCriticPolicy}
+
+    def __init__(
+        self,
+        policy: str | type[ACTActorCriticPolicy],
+        env: GymEnv | str | None,
+        learning_rate: float | Schedule = 1e-6,
+        n_steps: int = 64,
+        batch_size: int = 32,
+        n_epochs: int = 8,
+        gamma: float = 0.99,
+        gae_lambda: float = 0.95,
+        clip_range: float | Schedule = 0.2,
+        ent_coef: float = 0.001,
+        beta1: float = 3.0,
+        beta2: float = 2.0,
+        **kwargs: Any,
+    ) -> None:
+        self.step_gamma, self.beta1, self.beta2 = gamma, beta1, beta2
+        self.baseline_actor = None
+        super().__init__(policy, env, learning_rate=learning_rate, n_steps=n_steps, batch_size=batch_size,
+                         n_epochs=n_epochs, gamma=gamma, gae_lambda=gae_lambda, clip_range=clip_range,
+                         ent_coef=ent_coef, **kwargs)
+
+    # ------------------------------------------------------------------------------------------- setup
+    def _setup_model(self) -> None:
+        if self.env is not None:
+            try:
+                sizes = set(self.env.get_attr("chunk_size"))
+                penalising = self.env.get_attr("has_baseline")
+            except AttributeError as err:
+                raise ValueError("PACPPO needs envs wrapped in pacact_sb3.ChunkStepWrapper") from err
+            if len(sizes) != 1:
+                raise ValueError(f"all envs must use one chunk size, got {sorted(sizes)}")
+            self.chunk_size = sizes.pop()
+            self.batched_baseline = not any(penalising) and self.beta2 > 0
+        self.gamma = self.step_gamma**self.chunk_size  # Eq. (3): chunk-level GAE with Γ = γ^c
+        self.policy_kwargs = {"chunk_size": self.chunk_size, **self.policy_kwargs}  # c from the wrapper
+        super()._setup_model()
+        if getattr(self.policy, "chunk_size", self.chunk_size) != self.chunk_size:
+            raise ValueError(f"policy chunk length {self.policy.chunk_size} != wrapper chunk_size {self.chunk_size}")
+
+    def _setup_learn(self, total_timesteps: int, callback: MaybeCallback = None, *args: Any, **kwargs: Any):
+        if self.batched_baseline and self.baseline_actor is None:
+            self.baseline_actor = self._make_baseline()
+        return super()._setup_learn(total_timesteps, callback, *args, **kwargs)
+
+    def _make_baseline(self):
+        """Frozen μ_base: rebuilt from the checkpoint path; a bare-config policy uses a copy of its actor now."""
+        path = getattr(self.policy, "pretrained_path", None)
+        if path is not None:
+            return frozen(build_actor(path, self.chunk_size)[0].to(self.device))
+        if self.num_timesteps > 0:
+            warnings.warn("policy built from act_config (no checkpoint path): the baseline is a copy of the "
+                          "current actor, not of the pretrained one", stacklevel=3)
+        return frozen(copy.deepcopy(self.policy.actor))
+
+    def _init_callback(self, callback: MaybeCallback, progress_bar: bool = False) -> BaseCallback:
+        callbacks = [] if callback is None else list(callback) if isinstance(callback, list) else [callback]
+        return super()._init_callback(CallbackList([BaselinePenalty(), *callbacks]), progress_bar)
+
+    def _excluded_save_params(self) -> list[str]:
+        return [*super()._excluded_save_params(), "baseline_actor"]
+
+    def _update_learning_rate(self, optimizers: list[th.optim.Optimizer] | th.optim.Optimizer) -> None:
+        lr = self.lr_schedule(self._current_progress_remaining)
+        self.logger.record("train/learning_rate", lr)
+        for optimizer in optimizers if isinstance(optimizers, list) else [optimizers]:
+            for group in optimizer.param_groups:
+                group["lr"] = lr * group.get("lr_scale", 1.0)  # paper: actor 1e-6, critic 1e-5
+
+    def export_lerobot(self, out_dir: str, overwrite: bool = False):
+        """Write the fine-tuned actor as a LeRobot ACT checkpoint (see ``ACTActorCriticPolicy.export_lerobot``)."""
+        return self.policy.export_lerobot(out_dir, overwrite=overwrite)
+
+    # ------------------------------------------------------------------------------------------- train
+    def train(self) -> None:
+        """PPO update (SB3's, unchanged) with the β1·KL(π_old ‖ π_θ) term added to the loss."""
+        self.policy.set_training_mode(True)
+        self._update_learning_rate(self.policy.optimizer)
+        clip_range = self.clip_range(self._current_progress_remaining)  # type: ignore[operator]
+        if self.clip_range_vf is not None:
+            clip_range_vf = self.clip_range_vf(self._current_progress_remaining)  # type: ignore[operator]
+
+        entropy_losses, pg_losses, value_losses, clip_fractions, kls = [], [], [], [], []
+        continue_training = True
+        for epoch in range(self.n_epochs):
+            approx_kl_divs = []
+            for rollout_data in self.rollout_buffer.get(self.batch_size):
+                actions = rollout_data.actions
+                if isinstance(self.action_space, spaces.Discrete):
+                    actions = rollout_data.actions.long().flatten()
+                values, log_prob, entropy = self.policy.evaluate_actions(rollout_data.observations, actions)
+                values = values.flatten()
+                advantages = rollout_data.advantages
+                if self.normalize_advantage and len(advantages) > 1:
+                    advantages = (advantages - advantages.mean()) / (advantages.std() + 1e-8)
+
+                ratio = th.exp(log_prob - rollout_data.old_log_prob)  # Eq. (2): chunk-level ratio ρ_τ
+                # Eq. (6): L_PPO, clipped surrogate
+                policy_loss_1 = advantages * ratio
+                policy_loss_2 = advantages * th.clamp(ratio, 1 - clip_range, 1 + clip_range)
+                policy_loss = -th.min(policy_loss_1, policy_loss_2).mean()
+                pg_losses.append(policy_loss.item())
+                clip_fractions.append(th.mean((th.abs(ratio - 1) > clip_range).float()).item())
+
+                if self.clip_range_vf is None:
+                    values_pred = values
+                else:
+                    values_pred = rollout_data.old_values + th.clamp(
+                        values - rollout_data.old_values, -clip_range_vf, clip_range_vf
+                    )
+                value_loss = F.mse_loss(rollout_data.returns, values_pred)  # Algorithm 1: L_value = MSE(V, V_target)
+                value_losses.append(value_loss.item())
+                entropy_loss = -th.mean(-log_prob) if entropy is None else -th.mean(entropy)
+                entropy_losses.append(entropy_loss.item())
+
+                kl = kl_k3(log_prob, rollout_data.old_log_prob).mean()  # D̂_KL(π_old‖π_θ), differentiable
+                kls.append(kl.item())
+                # Eq. (8) / Algorithm 1: L_train: −L_PPO + β1·D̂_KL + c_v·L_value − c_e·H
+                loss = policy_loss + self.beta1 * kl + self.vf_coef * value_loss + self.ent_coef * entropy_loss
+
+                approx_kl_div = kl.detach().cpu().numpy()  # same k3 quantity SB3 uses for target_kl
+                approx_kl_divs.append(approx_kl_div)
+                if self.target_kl is not None and approx_kl_div > 1.5 * self.target_kl:
+                    continue_training = False
+                    if self.verbose >= 1:
+                        print(f"Early stopping at step {epoch} due to reaching max kl: {approx_kl_div:.2f}")
+                    break
+
+                self.policy.optimizer.zero_grad()
+                loss.backward()
+                th.nn.utils.clip_grad_norm_(self.policy.parameters(), self.max_grad_norm)
+                self.policy.optimizer.step()
+
+            self._n_updates += 1
+            if not continue_training:
+                break
+
+        explained_var = explained_variance(self.rollout_buffer.values.flatten(), self.rollout_buffer.returns.flatten())
+        self.logger.record("train/entropy_loss", np.mean(entropy_losses))
+        self.logger.record("train/policy_gradient_loss", np.mean(pg_losses))
+        self.logger.record("train/value_loss", np.mean(value_losses))
+        self.logger.record("train/approx_kl", np.mean(approx_kl_divs))
+        self.logger.record("train/kl", np.mean(kls))
+        self.logger.record("train/kl_penalty", self.beta1 * np.mean(kls))
+        self.logger.record("train/clip_fraction", np.mean(clip_fractions))
+        self.logger.record("train/loss", loss.item())
+        self.logger.record("train/explained_variance", explained_var)
+        if hasattr(self.policy, "log_std"):
+            self.logger.record("train/std", th.exp(self.policy.log_std).mean().item())
+            self.logger.record("train/log_std", self.policy.log_std.mean().item())
+        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
+        self.logger.record("train/clip_range", clip_range)
+        if self.clip_range_vf is not None:
+            self.logger.record("train/clip_range_vf", clip_range_vf)

@@ -1,0 +1,194 @@
+"""ACTActorCriticPolicy: SB3 actor-critic whose actor is a pretrained LeRobot ACT (paper: ACT-transferred
+Actor-Critic).
+
+π_θ(a|s) = N(μ_θ(s), diag(σ²)) over the flattened c·d_a chunk, with μ_θ(s) the first c actions of the ACT
+chunk in **env units** (rad for Metal Touch's absolute joint targets), so **σ is in env units too**:
+log σ = −5.5 means σ ≈ 4.1·10⁻³ rad. log σ is state-independent and learnable (SB3's ``log_std``).
+
+The policy consumes raw env observations (as SB3 stores them: uint8 images, channel-last or transposed by
+``VecTransposeImage``) and applies the checkpoint's LeRobot normalisation once, inside the networks
+(``normalize_images`` is off: SB3 never divides by 255 itself). SB3's orthogonal init is never applied to
+ACT's weights (``_build`` is replaced); only the new value head gets it. Dropout is off in actor and critic
+(PPO's ratio must be exactly 1 at θ_old).
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping
+from typing import Any
+
+import torch
+from gymnasium import spaces
+from stable_baselines3.common.distributions import DiagGaussianDistribution, Distribution
+from stable_baselines3.common.policies import ActorCriticPolicy
+from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
+from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
+from torch import nn
+
+from .networks import (
+    ACTChunkActor,
+    ACTEncoderCritic,
+    ACTFlatDecoderCritic,
+    ACTInputs,
+    check_act_fits,
+    find_normalizers,
+    load_act,
+)
+
+CRITICS = {"encoder": ACTEncoderCritic, "flat_decoder": ACTFlatDecoderCritic}
+
+
+class RawObservation(BaseFeaturesExtractor):
+    """Placeholder features extractor: ACT reads the raw observation dict itself (no CombinedExtractor/CNN)."""
+
+    def __init__(self, observation_space: spaces.Space) -> None:
+        super().__init__(observation_space, features_dim=1)
+
+    def forward(self, observations: PyTorchObs) -> PyTorchObs:  # type: ignore[override]
+        return observations
+
+
+class ACTActorCriticPolicy(ActorCriticPolicy):
+    """Actor = pretrained ACT without CVAE (first c actions = Gaussian mean); critic = encoder-value network.
+
+    :param observation_space: Dict space with LeRobot keys (``observation.state``, ``observation.images.*``...).
+    :param action_space: Box(c·d_a), as made by :class:`~pacact_sb3.ChunkStepWrapper`; c = its size / d_a.
+    :param lr_schedule: the algorithm's learning-rate schedule (the actor's lr; paper 1e-6).
+    :param pretrained_path: a LeRobot ACT checkpoint directory (config, weights, processors).
+    :param act_config: instead of a checkpoint, a bare ``ACTConfig`` (random weights; for tests).
+    :param dataset_stats: normalisation stats for ``act_config`` (identity if None).
+    :param log_std_init: initial log σ, σ in env units (paper: −5.5 Metal Touch, −3.0 Square).
+    :param critic: ``"encoder"`` (paper) or ``"flat_decoder"`` (ablation: keeps the decoder).
+    :param keep_cvae: ablation: keep the CVAE, z ~ N(0, I) at every actor forward.
+    :param critic_lr_scale: critic lr / actor lr (paper: 1e-5 / 1e-6 = 10); log σ uses the actor's lr.
+    :param value_hidden: hidden widths of the value MLP (paper: 256, 256).
+    :param chunk_size: c; PACPPO passes the wrapper's. If None, c = action-space size / checkpoint d_a.
+    """
+
+    def __init__(
+        self,
+        observation_space: spaces.Space,
+        action_space: spaces.Box,
+        lr_schedule: Schedule,
+        pretrained_path: str | os.PathLike | None = None,
+        act_config: Any = None,
+        dataset_stats: Mapping | None = None,
+        log_std_init: float = -5.5,
+        critic: str = "encoder",
+        keep_cvae: bool = False,
+        critic_lr_scale: float = 10.0,
+        value_hidden: tuple[int, ...] = (256, 256),
+        chunk_size: int | None = None,
+        **kwargs: Any,
+    ) -> None:
+        if (pretrained_path is None) == (act_config is None):
+            raise ValueError("give exactly one of pretrained_path (a LeRobot ACT checkpoint dir) or act_config")
+        if critic not in CRITICS:
+            raise ValueError(f"critic must be one of {sorted(CRITICS)}, got {critic!r}")
+        if kwargs.get("use_sde"):
+            raise ValueError("ACTActorCriticPolicy uses a state-independent diagonal Gaussian, not use_sde")
+        self.pretrained_path = None if pretrained_path is None else os.fspath(pretrained_path)
+        self.act_config, self.dataset_stats = act_config, dataset_stats
+        self.critic_kind, self.keep_cvae = critic, keep_cvae
+        self.critic_lr_scale, self.value_hidden = float(critic_lr_scale), tuple(value_hidden)
+        self.chunk_size = chunk_size
+        kwargs.setdefault("features_extractor_class", RawObservation)
+        kwargs.setdefault("normalize_images", False)
+        kwargs["ortho_init"] = False  # never re-initialise pretrained weights
+        super().__init__(observation_space, action_space, lr_schedule, log_std_init=log_std_init, **kwargs)
+
+    # ----------------------------------------------------------------------------------------- building
+    def _build(self, lr_schedule: Schedule) -> None:
+        policy, self.preprocessor, self.postprocessor = load_act(self.pretrained_path or self.act_config,
+                                                                 self.dataset_stats)
+        config = policy.config
+        self.lerobot_config = config
+        step_dim = config.action_feature.shape[0]
+        total = self.action_space.shape[0]
+        if self.chunk_size is None:
+            if total % step_dim:
+                raise ValueError(f"the checkpoint's action size is {step_dim} but the env's chunk action space "
+                                 f"has {total} dims (not a multiple); is the env's action size the same?")
+            self.chunk_size = total // step_dim
+        elif total != self.chunk_size * step_dim:
+            raise ValueError(f"the checkpoint's action size is {step_dim} but the env's action size is "
+                             f"{total / self.chunk_size:g} (chunk space of {total} dims for c={self.chunk_size})")
+        check_act_fits(config, self.observation_space, step_dim, self.chunk_size)
+        norm, unnorm = find_normalizers(self.preprocessor, self.postprocessor)
+        inputs = ACTInputs(config, norm)
+        self.actor = ACTChunkActor(policy.model, config, inputs, unnorm, self.chunk_size, self.keep_cvae)
+        self.critic = CRITICS[self.critic_kind](policy.model, inputs, self.value_hidden)
+        del policy  # the actor and the critic hold their own copies
+
+        assert isinstance(self.action_dist, DiagGaussianDistribution), "ACT policies need a Box action space"
+        # Eq. (4): a ~ N(μ_θ(s), Σ), Σ = diag(σ²): learnable, state-independent log σ (env units)
+        self.log_std = nn.Parameter(torch.full((total,), float(self.log_std_init)))
+        actor_params = [p for p in self.actor.parameters() if p.requires_grad] + [self.log_std]
+        critic_params = [p for p in self.critic.parameters() if p.requires_grad]
+        lr = lr_schedule(1)
+        self.optimizer = self.optimizer_class(
+            [
+                {"params": actor_params, "lr": lr, "lr_scale": 1.0, "name": "actor"},
+                {"params": critic_params, "lr": lr * self.critic_lr_scale, "lr_scale": self.critic_lr_scale,
+                 "name": "critic"},
+            ],
+            **self.optimizer_kwargs,
+        )
+
+    def _get_constructor_parameters(self) -> dict[str, Any]:
+        data = super()._get_constructor_parameters()
+        data.update(pretrained_path=self.pretrained_path, act_config=self.act_config,
+                    dataset_stats=self.dataset_stats, critic=self.critic_kind, keep_cvae=self.keep_cvae,
+                    critic_lr_scale=self.critic_lr_scale, value_hidden=self.value_hidden,
+                    chunk_size=self.chunk_size)
+        for key in ("net_arch", "activation_fn", "ortho_init"):
+            data.pop(key, None)
+        return data
+
+    # ------------------------------------------------------------------------------------------ forward
+    def _distribution(self, mean: torch.Tensor) -> Distribution:
+        return self.action_dist.proba_distribution(mean, self.log_std)
+
+    def forward(self, obs: PyTorchObs, deterministic: bool = False):
+        mean = self.actor(obs)
+        self.last_mean = mean  # μ_θ(s), read by PACPPO's batched baseline penalty (Algorithm 1)
+        distribution = self._distribution(mean)
+        actions = distribution.get_actions(deterministic=deterministic)
+        log_prob = distribution.log_prob(actions)  # Eq. (2): log π over the flattened c·d_a chunk
+        return actions, self.critic(obs), log_prob
+
+    def evaluate_actions(self, obs: PyTorchObs, actions: torch.Tensor):
+        distribution = self._distribution(self.actor(obs))
+        return self.critic(obs), distribution.log_prob(actions), distribution.entropy()
+
+    def get_distribution(self, obs: PyTorchObs) -> Distribution:
+        return self._distribution(self.actor(obs))
+
+    def predict_values(self, obs: PyTorchObs) -> torch.Tensor:
+        return self.critic(obs)
+
+    def _predict(self, observation: PyTorchObs, deterministic: bool = False) -> torch.Tensor:
+        return self.get_distribution(observation).get_actions(deterministic=deterministic)
+
+    # ------------------------------------------------------------------------------------------- export
+    def export_lerobot(self, out_dir: str | os.PathLike, overwrite: bool = False):
+        """Write the fine-tuned actor as a LeRobot ACT checkpoint (``use_vae`` off, ``n_action_steps = c``,
+        no temporal ensembling, the checkpoint's processors) that ``ACTPolicy.from_pretrained`` loads.
+
+        :param out_dir: checkpoint directory to create.
+        :param overwrite: replace an existing directory.
+        :return: the directory.
+        """
+        import dataclasses
+
+        from lerobot.policies.act.modeling_act import ACTPolicy
+
+        from .lerobot_bridge import save_act_checkpoint
+
+        config = dataclasses.replace(self.lerobot_config, use_vae=False, n_action_steps=self.chunk_size,
+                                     temporal_ensemble_coeff=None, pretrained_backbone_weights=None)
+        policy = ACTPolicy(config)
+        state = {k: v for k, v in self.actor.act.state_dict().items() if not k.startswith("vae_encoder")}
+        policy.model.load_state_dict(state, strict=True)
+        return save_act_checkpoint(policy, self.preprocessor, self.postprocessor, out_dir, overwrite=overwrite)

@@ -1,0 +1,164 @@
+"""PACPPO: Γ = γ^c, batched baseline penalty, KL term, tiny learn() on Metal Touch, save/load, export."""
+
+import inspect
+import json
+import zipfile
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+from stable_baselines3 import PPO
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.logger import configure
+from tiny_act import make_tiny_checkpoint
+
+import pacact_sb3  # noqa: F401
+from pacact_sb3 import PACPPO, ChunkStepWrapper
+from pacact_sb3.lerobot_bridge import load_act_checkpoint, observation_to_batch
+from pacact_sb3.pac_ppo import kl_k3
+
+# One thread: on a shared 2-core machine, 2 OpenMP threads competing with other jobs ran ~30x slower.
+torch.set_num_threads(1)
+
+STATE_ONLY = dict(cameras=(), environment_state=True)
+IMAGES = dict(cameras=("front",), image_size=32)
+ENV_ID = "MetalTouch-Contour-v0"
+
+
+@pytest.fixture(scope="module")
+def state_ckpt(tmp_path_factory):
+    return str(make_tiny_checkpoint(tmp_path_factory.mktemp("ckpt") / "state", cameras=(), environment_state=True))
+
+
+@pytest.fixture(scope="module")
+def img_ckpt(tmp_path_factory):
+    return str(make_tiny_checkpoint(tmp_path_factory.mktemp("ckpt") / "img"))
+
+
+def _venv(n_envs=2, chunk_size=8, env_kwargs=STATE_ONLY, baseline=None):
+    return make_vec_env(ENV_ID, n_envs=n_envs, seed=0, env_kwargs=env_kwargs, wrapper_class=ChunkStepWrapper,
+                        wrapper_kwargs=dict(chunk_size=chunk_size, baseline=baseline))
+
+
+def _model(ckpt, venv=None, **kwargs):
+    kwargs = {"n_steps": 16, "n_epochs": 2, "seed": 0, **kwargs}
+    policy_kwargs = {"pretrained_path": ckpt, **kwargs.pop("policy_kwargs", {})}
+    return PACPPO("ACTPolicy", venv or _venv(), policy_kwargs=policy_kwargs, **kwargs)
+
+
+def _collect(model):
+    _, callback = model._setup_learn(model.n_steps * model.n_envs, None)
+    callback.on_training_start(locals(), globals())
+    model.collect_rollouts(model.env, callback, model.rollout_buffer, n_rollout_steps=model.n_steps)
+    return callback.callbacks[0]
+
+
+def test_gamma_is_gamma_to_the_c_and_defaults(state_ckpt):
+    model = _model(state_ckpt)
+    assert model.gamma == pytest.approx(0.99**8) and model.rollout_buffer.gamma == pytest.approx(0.99**8)
+    assert (model.clip_range(1), model.ent_coef, model.n_epochs, model.batch_size) == (0.2, 0.001, 2, 32)
+    defaults = {k: p.default for k, p in inspect.signature(PACPPO).parameters.items()}
+    paper = dict(learning_rate=1e-6, batch_size=32, n_epochs=8, gamma=0.99, gae_lambda=0.95, clip_range=0.2,
+                 ent_coef=0.001, beta1=3.0, beta2=2.0)
+    assert {k: defaults[k] for k in paper} == paper
+    assert _model(state_ckpt, _venv(chunk_size=4)).gamma == pytest.approx(0.99**4)
+    with pytest.raises(ValueError, match="ChunkStepWrapper"):
+        PACPPO("ACTPolicy", make_vec_env(ENV_ID, n_envs=1, env_kwargs=STATE_ONLY),
+               policy_kwargs=dict(pretrained_path=state_ckpt))
+
+
+def test_penalty_zero_at_construction_and_kl_term(state_ckpt):
+    model = _model(state_ckpt, batch_size=32)
+    assert model.batched_baseline
+    hooks = _collect(model)
+    assert np.max(np.abs(hooks.penalties)) < 1e-9  # actor mean == frozen baseline at construction
+    data = next(model.rollout_buffer.get(32))
+    _, log_prob, _ = model.policy.evaluate_actions(data.observations, data.actions)
+    assert kl_k3(log_prob, data.old_log_prob).mean().item() == pytest.approx(0.0, abs=1e-5)
+    model.train()  # one PPO update moves θ away from θ_old
+    _, log_prob, _ = model.policy.evaluate_actions(data.observations, data.actions)
+    kl = kl_k3(log_prob, data.old_log_prob).mean()
+    assert kl.item() > 1e-6
+    model.policy.optimizer.zero_grad()
+    kl.backward()
+    assert model.policy.actor.act.action_head.weight.grad.abs().sum() > 0
+
+
+def test_learn_on_metal_touch_logs(state_ckpt, tmp_path):
+    model = _model(state_ckpt, n_steps=16, batch_size=32)
+    model.set_logger(configure(str(tmp_path), ["csv", "tensorboard"]))
+    before = model.policy.actor.act.action_head.weight.detach().clone()
+    model.learn(total_timesteps=256)  # 256 chunks x 8 = 2048 control steps
+    assert model.num_timesteps == 256
+    assert not torch.equal(before, model.policy.actor.act.action_head.weight)
+    header = (tmp_path / "progress.csv").read_text().splitlines()[0].split(",")
+    for key in ("train/policy_gradient_loss", "train/value_loss", "train/kl", "train/kl_penalty",
+                "train/clip_fraction", "train/log_std", "rollout/baseline_penalty", "rollout/env_reward",
+                "rollout/force_max_peak_force", "rollout/baseline_time_share"):
+        assert key in header, key
+    assert list(tmp_path.glob("events.out.tfevents*"))
+
+
+def test_wrapper_baseline_disables_batched_one(state_ckpt):
+    model = _model(state_ckpt, _venv(n_envs=1, baseline=state_ckpt), n_steps=8, batch_size=8)
+    assert not model.batched_baseline
+    hooks = _collect(model)
+    assert len(hooks.penalties) == 8 and model.baseline_actor is None
+
+
+def test_save_load_both_ways_and_export(img_ckpt, tmp_path):
+    model = _model(img_ckpt, _venv(env_kwargs=IMAGES), n_steps=4, batch_size=8, n_epochs=1)
+    model.learn(total_timesteps=8)
+    with torch.no_grad():  # make the fine-tuned actor clearly differ from the checkpoint
+        model.policy.actor.act.action_head.bias.add_(0.01)
+    model.save(tmp_path / "model.zip")
+    with zipfile.ZipFile(tmp_path / "model.zip") as archive:
+        assert "baseline_actor" not in json.loads(archive.read("data"))
+    env = gym.make(ENV_ID, **IMAGES)
+    obs, _ = env.reset(seed=5)
+    expected, _ = model.predict(obs, deterministic=True)
+    for cls in (PACPPO, PPO):
+        loaded = cls.load(tmp_path / "model.zip")
+        np.testing.assert_allclose(loaded.predict(obs, deterministic=True)[0], expected, atol=1e-6)
+    loaded = PACPPO.load(tmp_path / "model.zip", env=_venv(env_kwargs=IMAGES))
+    loaded.learn(8)  # the baseline is rebuilt from the stored checkpoint path
+    with torch.no_grad():
+        ref = loaded.baseline_actor({k: torch.as_tensor(v)[None] for k, v in obs.items()})[0].numpy()
+        pol, pre, post = load_act_checkpoint(img_ckpt)
+        chunk = post(pol.predict_action_chunk(pre(observation_to_batch(obs))))[0, :8].reshape(-1).numpy()
+    np.testing.assert_allclose(ref, chunk, atol=1e-6)
+
+    out = model.export_lerobot(tmp_path / "export")
+    policy, pre, post = load_act_checkpoint(out)
+    assert not policy.config.use_vae and policy.config.n_action_steps == 8
+    with torch.no_grad():
+        chunk = post(policy.predict_action_chunk(pre(observation_to_batch(obs))))[0, :8].reshape(-1).numpy()
+    np.testing.assert_allclose(chunk, expected, atol=1e-5)
+    env.close()
+
+
+@pytest.mark.parametrize("policy_kwargs", [dict(critic="flat_decoder"), dict(keep_cvae=True)])
+def test_ablations_learn(state_ckpt, policy_kwargs):
+    model = _model(state_ckpt, n_steps=8, batch_size=16, n_epochs=1, policy_kwargs=policy_kwargs)
+    model.learn(total_timesteps=16)
+    assert model.num_timesteps == 16
+
+
+def test_sb3_runner_queues_chunks(state_ckpt, tmp_path):
+    from pacact_sb3.evaluation.rollout import evaluate
+    from pacact_sb3.evaluation.runners import SB3Runner
+
+    model = _model(state_ckpt, n_steps=8, batch_size=16)
+    model.save(tmp_path / "m.zip")
+    runner = SB3Runner(tmp_path / "m.zip")
+    assert runner.env_kwargs() == {"cameras": (), "environment_state": True}
+    env = gym.make(ENV_ID, **STATE_ONLY)
+    obs, _ = env.reset(seed=0)
+    expected = model.predict(obs, deterministic=True)[0].reshape(8, 6)
+    steps = [runner.act(obs) for _ in range(9)]
+    assert [d for _, d in steps] == [True] + [False] * 7 + [True]
+    np.testing.assert_allclose(np.stack([a for a, _ in steps[:8]]), expected, atol=1e-6)
+    result = evaluate(runner, ENV_ID, seeds=[0], episodes=1, max_steps=40, progress=False)
+    assert len(result.episodes) == 1 and len(result.decision_seconds) == 5  # 40 steps / c=8
+    env.close()
