@@ -24,6 +24,70 @@ def _collect(args: argparse.Namespace) -> int:
     return 0
 
 
+def _pretrain(args: argparse.Namespace) -> int:
+    from .pretrain import pretrain
+
+    out = pretrain(
+        dataset_root=args.dataset,
+        out_dir=args.out,
+        preset=args.preset,
+        repo_id=args.repo_id,
+        steps=args.steps,
+        resume=args.resume,
+        seed=args.seed,
+        device=args.device,
+        log_dir=args.log_dir,
+    )
+    print(f"checkpoint written to {out}")
+    return 0
+
+
+def _eval(args: argparse.Namespace) -> int:
+    from .evaluation.report import markdown_tables, write_report
+    from .evaluation.rollout import evaluate
+    from .evaluation.runners import load_runner
+
+    paths = args.compare or [args.policy]
+    if not paths or paths == [None]:
+        raise SystemExit("pacact eval: give --policy PATH or --compare PATH [PATH ...]")
+    results = []
+    for path in paths:
+        runner = load_runner(path, device=args.device)
+        results.append(
+            evaluate(
+                runner, args.env, seeds=args.seeds, episodes=args.episodes, max_steps=args.max_steps,
+                video_dir=args.out, video_episodes=args.videos,
+            )
+        )
+    report = write_report(results, args.out)
+    print(markdown_tables(results))
+    print(f"report: {report}")
+    return 0
+
+
+def _train(args: argparse.Namespace) -> int:
+    from .train import train
+    from .zoo import parse_overrides
+
+    final = train(
+        env_id=args.env, conf=args.conf, pretrained=args.pretrained, log_folder=args.log_folder, algo=args.algo,
+        seed=args.seed, params=parse_overrides(args.params), n_timesteps=args.n_timesteps,
+        save_freq=args.save_freq, eval_freq=args.eval_freq, eval_episodes=args.eval_episodes, device=args.device,
+        progress_bar=not args.no_progress,
+    )
+    print(f"final model: {final}")
+    return 0
+
+
+def _export(args: argparse.Namespace) -> int:
+    from .pac_ppo import PACPPO
+
+    model = PACPPO.load(args.model, device="cpu")
+    out = model.export_lerobot(args.out, overwrite=args.overwrite)
+    print(f"LeRobot ACT checkpoint written to {out} (load it with ACTPolicy.from_pretrained)")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="pacact", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -44,6 +108,86 @@ def build_parser() -> argparse.ArgumentParser:
     collect.add_argument("--environment-state", action="store_true", help="also record the part's position")
     collect.add_argument("--overwrite", action="store_true", help="replace an existing dataset at --root")
     collect.set_defaults(func=_collect)
+
+    pre = sub.add_parser(
+        "pretrain",
+        help="behaviour-clone LeRobot's ACTPolicy on a collected dataset",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog="example:\n  pacact pretrain --dataset runs/contour/dataset --preset cpu --out runs/contour/act",
+    )
+    pre.add_argument("--dataset", required=True, help="LeRobotDataset folder written by `pacact collect`")
+    pre.add_argument("--out", required=True, help="checkpoint folder to write (LeRobot format)")
+    pre.add_argument("--preset", default="cpu", help="paper | cpu | tiny")
+    pre.add_argument("--repo-id", default=None, help="the dataset's repo_id (default: read from the folder)")
+    pre.add_argument("--steps", type=int, default=None, help="override the preset's training steps")
+    pre.add_argument("--resume", action="store_true", help="continue an interrupted run from its last checkpoint")
+    pre.add_argument("--seed", type=int, default=0)
+    pre.add_argument("--device", default="cpu")
+    pre.add_argument("--log-dir", default=None, help="tensorboard folder (default: <out>_train/tb)")
+    pre.set_defaults(func=_pretrain)
+
+    ev = sub.add_parser(
+        "eval",
+        help="evaluate policies with the paper's metrics (success, completion, force safety, latency)",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog=(
+            "examples:\n"
+            "  pacact eval --env MetalTouch-Contour-v0 --policy runs/contour/act --episodes 50 --seeds 22 32 42\n"
+            "  pacact eval --env MetalTouch-Contour-v0 --compare runs/contour/act runs/contour/pacact.zip"
+        ),
+    )
+    ev.add_argument("--env", required=True, help="gymnasium id")
+    ev.add_argument("--policy", default=None, help="LeRobot ACT checkpoint folder or PAC-ACT .zip")
+    ev.add_argument("--compare", nargs="+", default=None, help="several policies, side by side")
+    ev.add_argument("--episodes", type=int, default=50, help="episodes per seed")
+    ev.add_argument("--seeds", type=int, nargs="+", default=[22, 32, 42])
+    ev.add_argument("--max-steps", type=int, default=600, help="evaluation limit (paper: 600)")
+    ev.add_argument("--videos", type=int, default=0, help="write MP4s of the first N episodes")
+    ev.add_argument("--out", default="runs/eval", help="folder for results.json, report.md, plots")
+    ev.add_argument("--device", default="cpu")
+    ev.set_defaults(func=_eval)
+
+    tr = sub.add_parser(
+        "train",
+        help="post-train a pretrained ACT with PAC-ACT from a zoo-style YAML file",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog=(
+            "examples:\n"
+            "  pacact train --algo pac_ppo --env MetalTouch-Contour-v0 -conf zoo_configs/pac_ppo_cpu.yml \\\n"
+            "      --pretrained runs/contour/act -f logs/\n"
+            "  pacact train ... -params n_epochs:2 learning_rate:lin_3e-5   # override YAML keys\n"
+            "Running the same command again resumes from the newest checkpoint in the run folder."
+        ),
+    )
+    tr.add_argument("--algo", default="pac_ppo", help="algorithm (pac_ppo)")
+    tr.add_argument("--env", required=True, help="gymnasium id; the YAML section of that name is used")
+    tr.add_argument("-conf", "--conf", required=True, help="zoo-style hyperparameter YAML")
+    tr.add_argument("--pretrained", default=None, help="LeRobot ACT checkpoint folder (policy + frozen baseline)")
+    tr.add_argument("-f", "--log-folder", default="logs", help="runs go to <folder>/<algo>/<env>_s<seed>/")
+    tr.add_argument("--seed", type=int, default=0)
+    tr.add_argument("-params", "--params", nargs="+", default=None, metavar="KEY:VALUE",
+                    help="override hyperparameters, e.g. n_epochs:4 policy_kwargs:\"dict(log_std_init=-5)\"")
+    tr.add_argument("-n", "--n-timesteps", type=int, default=None, help="override n_timesteps (chunk steps)")
+    tr.add_argument("--save-freq", type=int, default=1000, help="chunk steps between checkpoints (0: off)")
+    tr.add_argument("--eval-freq", type=int, default=2000, help="chunk steps between evaluations (0: off)")
+    tr.add_argument("--eval-episodes", type=int, default=10)
+    tr.add_argument("--device", default="cpu")
+    tr.add_argument("--no-progress", action="store_true", help="no progress bar")
+    tr.set_defaults(func=_train)
+
+    ex = sub.add_parser(
+        "export",
+        help="write a PAC-ACT model's actor back as a LeRobot ACT checkpoint",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog=(
+            "example:\n"
+            "  pacact export --model logs/pac_ppo/MetalTouch-Contour-v0_s0/final_model.zip --out runs/act_ft"
+        ),
+    )
+    ex.add_argument("--model", required=True, help="PAC-ACT .zip")
+    ex.add_argument("--out", required=True, help="checkpoint folder to write")
+    ex.add_argument("--overwrite", action="store_true")
+    ex.set_defaults(func=_export)
     return parser
 
 

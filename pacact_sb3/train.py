@@ -1,0 +1,169 @@
+"""Zoo-style PAC-ACT training runs: YAML section -> vectorised envs -> PACPPO.learn with SB3's callbacks.
+
+Run folder (``<log_folder>/<algo>/<env_id>_s<seed>/``)::
+
+    config.yml              the hyperparameters used (after -params overrides) and the command's arguments
+    tb/                     tensorboard logs (PPO losses, KL, log σ, baseline penalty, force statistics)
+    checkpoints/            rl_model_<steps>_steps.zip every --save-freq chunk steps (SB3 CheckpointCallback)
+    eval/                   evaluations.npz from the periodic evaluation
+    best_model.zip          best periodic evaluation
+    final_model.zip         the model after n_timesteps
+
+Starting the same command again resumes from the newest checkpoint: ``num_timesteps`` continues and only the
+remaining steps run. An interrupted run (Ctrl-C) saves a checkpoint before it exits.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback
+from stable_baselines3.common.env_util import make_vec_env
+
+from .evaluation.metrics import force_safety_stats, task_metrics
+from .evaluation.rollout import evaluate
+from .evaluation.runners import SB3Runner
+from .pac_ppo import PACPPO
+from .zoo import build_run
+
+ALGOS = {"pac_ppo": PACPPO}
+
+
+class ForceEvalCallback(BaseCallback):
+    """Every ``eval_freq`` chunk steps: deterministic episodes through :func:`evaluate`, logging success,
+    completion and force statistics (``eval/*``) and saving ``best_model.zip`` on a new best success rate.
+
+    :param env_id: gymnasium id to evaluate on.
+    :param eval_freq: chunk steps (summed over envs) between evaluations.
+    :param n_episodes: deterministic episodes per evaluation.
+    :param env_kwargs: env constructor arguments (as in training).
+    :param save_path: run folder, for ``best_model.zip`` and ``eval/evaluations.npz``.
+    """
+
+    def __init__(self, env_id: str, eval_freq: int, n_episodes: int, env_kwargs: dict, save_path: Path,
+                 max_steps: int, seed: int = 1000) -> None:
+        super().__init__()
+        self.env_id, self.eval_freq, self.n_episodes = env_id, eval_freq, n_episodes
+        self.env_kwargs, self.save_path, self.max_steps, self.seed = env_kwargs, save_path, max_steps, seed
+        self.best_success = -1.0
+        self.history: list[tuple[int, float, float]] = []
+        self._last_eval = 0
+
+    def _on_training_start(self) -> None:
+        self._last_eval = self.num_timesteps  # a resumed run continues the schedule
+
+    def _on_step(self) -> bool:
+        if self.num_timesteps - self._last_eval >= self.eval_freq:
+            self._last_eval = self.num_timesteps
+            self.run_evaluation()
+        return True
+
+    def run_evaluation(self) -> dict[str, float]:
+        result = evaluate(SB3Runner(self.model, name="eval"), self.env_id, seeds=[self.seed],
+                          episodes=self.n_episodes, max_steps=self.max_steps, env_kwargs=self.env_kwargs,
+                          progress=False)
+        metrics = {**task_metrics(result.episodes, self.max_steps),
+                   **force_safety_stats([e.forces for e in result.episodes], [e.success for e in result.episodes])}
+        for key, value in metrics.items():
+            self.logger.record(f"eval/{key}", value)
+        self.history.append((self.num_timesteps, metrics["success_rate"], metrics["completion_steps"]))
+        (self.save_path / "eval").mkdir(parents=True, exist_ok=True)
+        np.savez(self.save_path / "eval" / "evaluations.npz", history=np.array(self.history))
+        if metrics["success_rate"] > self.best_success:
+            self.best_success = metrics["success_rate"]
+            self.model.save(self.save_path / "best_model.zip")
+        return metrics
+
+
+def latest_checkpoint(run_dir: Path) -> Path | None:
+    """The newest ``rl_model_<steps>_steps.zip`` in ``run_dir/checkpoints`` (by step count)."""
+    found = []
+    for path in (run_dir / "checkpoints").glob("rl_model_*_steps.zip"):
+        match = re.fullmatch(r"rl_model_(\d+)_steps\.zip", path.name)
+        if match:
+            found.append((int(match.group(1)), path))
+    return max(found)[1] if found else None
+
+
+def train(
+    env_id: str,
+    conf: str | Path,
+    pretrained: str | Path | None = None,
+    log_folder: str | Path = "logs",
+    algo: str = "pac_ppo",
+    seed: int = 0,
+    params: dict[str, Any] | None = None,
+    n_timesteps: int | None = None,
+    save_freq: int = 1000,
+    eval_freq: int = 2000,
+    eval_episodes: int = 10,
+    eval_max_steps: int = 600,
+    device: str = "cpu",
+    progress_bar: bool = True,
+    verbose: int = 1,
+) -> Path:
+    """Run (or resume) one zoo-style training; return the final model's path.
+
+    :param conf: zoo YAML file; its ``env_id`` section is used.
+    :param pretrained: LeRobot ACT checkpoint; sets ``policy_kwargs["pretrained_path"]``.
+    :param params: overrides of the section's keys (``-params key:value``).
+    :param n_timesteps: override of the section's ``n_timesteps`` (chunk steps).
+    :param save_freq: chunk steps (summed over envs) between checkpoints; 0 disables.
+    :param eval_freq: chunk steps (summed over envs) between evaluations; 0 disables.
+    """
+    if algo not in ALGOS:
+        raise ValueError(f"unknown algo {algo!r}; available: {sorted(ALGOS)}")
+    algo_cls = ALGOS[algo]
+    run = build_run(conf, env_id, params, algo_cls=algo_cls)
+    if pretrained is not None:
+        if not (Path(pretrained) / "config.json").exists():
+            raise FileNotFoundError(f"--pretrained {pretrained}: no LeRobot checkpoint (config.json) there")
+        run.policy_kwargs["pretrained_path"] = str(pretrained)
+    if "pretrained_path" not in run.policy_kwargs and "act_config" not in run.policy_kwargs:
+        raise ValueError(f"{conf} [{env_id}]: no pretrained ACT: pass --pretrained CKPT or set policy_kwargs "
+                         "pretrained_path")
+    total = int(n_timesteps or run.n_timesteps)
+    run_dir = Path(log_folder) / algo / f"{env_id}_s{seed}"
+    run_dir.mkdir(parents=True, exist_ok=True)
+    (run_dir / "config.yml").write_text(yaml.safe_dump({
+        "hyperparams": {k: (v if isinstance(v, int | float | str | bool | list | dict) else repr(v))
+                        for k, v in run.raw.items()},
+        "args": {"env_id": env_id, "conf": str(conf), "pretrained": str(pretrained), "seed": seed,
+                 "n_timesteps": total, "algo": algo},
+    }, sort_keys=True))
+
+    env = make_vec_env(env_id, n_envs=run.n_envs, seed=seed, env_kwargs=run.env_kwargs,
+                       wrapper_class=run.env_wrapper, monitor_kwargs={"info_keywords": ("is_success",)})
+    checkpoint = latest_checkpoint(run_dir)
+    if checkpoint is not None:
+        model = algo_cls.load(checkpoint, env=env, device=device, tensorboard_log=str(run_dir / "tb"))
+        if verbose:
+            print(f"resuming from {checkpoint} at {model.num_timesteps} chunk steps")
+    else:
+        model = algo_cls(run.policy, env, policy_kwargs=run.policy_kwargs, seed=seed, device=device,
+                         tensorboard_log=str(run_dir / "tb"), verbose=verbose, **run.algo_kwargs)
+    remaining = total - model.num_timesteps
+    callbacks: list[BaseCallback] = []
+    if save_freq > 0:
+        callbacks.append(CheckpointCallback(max(save_freq // run.n_envs, 1), str(run_dir / "checkpoints")))
+    if eval_freq > 0:
+        callbacks.append(ForceEvalCallback(env_id, eval_freq, eval_episodes, run.env_kwargs, run_dir, eval_max_steps))
+    try:
+        if remaining > 0:
+            model.learn(remaining, callback=callbacks, reset_num_timesteps=False, tb_log_name="PACPPO",
+                        progress_bar=progress_bar)
+    except KeyboardInterrupt:
+        (run_dir / "checkpoints").mkdir(exist_ok=True)
+        path = run_dir / "checkpoints" / f"rl_model_{model.num_timesteps}_steps.zip"
+        model.save(path)
+        print(f"interrupted: saved {path}; run the same command to resume")
+        raise
+    finally:
+        env.close()
+    final = run_dir / "final_model.zip"
+    model.save(final)
+    return final

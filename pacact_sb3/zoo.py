@@ -1,0 +1,186 @@
+"""rl-baselines3-zoo hyperparameter files for PAC-ACT, read exactly in the zoo's format.
+
+One section per env id, with the zoo's keys (``n_timesteps``, ``n_envs``, ``policy``, ``policy_kwargs`` as a
+Python-dict string or a mapping, ``env_wrapper`` as ``module.Class`` / ``{module.Class: kwargs}`` / a list of
+those, ``env_kwargs``, ``normalize``, schedules such as ``lin_1e-6``) and otherwise the algorithm's own
+constructor arguments. rl-zoo3 itself cannot be installed beside LeRobot 0.6 (huggingface-hub pins), so
+this module mirrors its ``ExperimentManager`` preprocessing for the keys above.
+"""
+
+from __future__ import annotations
+
+import importlib
+import inspect
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import yaml
+from stable_baselines3 import PPO
+from stable_baselines3.common.utils import ConstantSchedule, LinearSchedule
+
+ZOO_KEYS = {"n_timesteps", "n_envs", "policy", "policy_kwargs", "env_wrapper", "env_kwargs", "normalize",
+            "callback", "frame_stack", "vec_env_wrapper", "monitor_kwargs"}
+SCHEDULE_KEYS = ("learning_rate", "clip_range", "clip_range_vf")
+
+
+class ZooConfigError(ValueError):
+    """A hyperparameter file problem, naming the file, the env section and the key."""
+
+    def __init__(self, path: str | Path, section: str | None, key: str | None, problem: str) -> None:
+        where = f"{path}" + (f" [{section}]" if section else "") + (f" key '{key}'" if key else "")
+        super().__init__(f"{where}: {problem}")
+
+
+@dataclass
+class ZooRun:
+    """A zoo section turned into what a training run needs."""
+
+    env_id: str
+    n_timesteps: int
+    n_envs: int
+    policy: str
+    algo_kwargs: dict[str, Any]
+    policy_kwargs: dict[str, Any]
+    env_kwargs: dict[str, Any]
+    env_wrapper: Callable[[gym.Env], gym.Env] | None
+    wrapper_specs: list[tuple[str, dict]] = field(default_factory=list)
+    raw: dict[str, Any] = field(default_factory=dict)
+
+
+def parse_value(text: str) -> Any:
+    """A ``-params key:value`` value, evaluated like rl-zoo3's StoreDict (Python literals, dict(...))."""
+    try:
+        return eval(text, {"dict": dict, "list": list, "tuple": tuple})  # noqa: S307 (zoo semantics)
+    except Exception:
+        return text  # plain strings, e.g. schedules such as lin_1e-6
+
+
+def parse_overrides(items: list[str] | None) -> dict[str, Any]:
+    overrides = {}
+    for item in items or []:
+        key, sep, value = item.partition(":")
+        if not sep:
+            raise ValueError(f"-params expects key:value, got {item!r}")
+        overrides[key] = parse_value(value)
+    return overrides
+
+
+def algo_parameters(algo_cls: type = PPO) -> set[str]:
+    names = set()
+    for cls in inspect.getmro(algo_cls):
+        if "__init__" in vars(cls):
+            names |= set(inspect.signature(cls.__init__).parameters) - {"self", "args", "kwargs", "policy", "env"}
+    return names
+
+
+def read_section(path: str | Path, env_id: str, overrides: dict[str, Any] | None = None) -> dict[str, Any]:
+    path = Path(path)
+    if not path.exists():
+        raise ZooConfigError(path, None, None, "file not found")
+    try:
+        sections = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as err:
+        raise ZooConfigError(path, None, None, f"invalid YAML: {err}") from err
+    if not isinstance(sections, dict) or env_id not in sections:
+        known = sorted(sections) if isinstance(sections, dict) else []
+        raise ZooConfigError(path, env_id, None, f"no section for this env id (sections: {known})")
+    return {**sections[env_id], **(overrides or {})}
+
+
+def build_run(path: str | Path, env_id: str, overrides: dict[str, Any] | None = None,
+              algo_cls: type = PPO) -> ZooRun:
+    """Read and preprocess one env section of a zoo file (schedules, policy_kwargs, wrappers)."""
+    hyper = read_section(path, env_id, overrides)
+    known = ZOO_KEYS | algo_parameters(algo_cls)
+    for key in hyper:
+        if key not in known:
+            raise ZooConfigError(path, env_id, key, f"unknown key (known: {sorted(known)})")
+    if "n_timesteps" not in hyper:
+        raise ZooConfigError(path, env_id, "n_timesteps", "missing")
+    if hyper.get("normalize"):
+        raise ZooConfigError(path, env_id, "normalize", "VecNormalize is not supported: ACT normalises its inputs")
+    for key in ("frame_stack", "vec_env_wrapper", "callback"):
+        if key in hyper:
+            raise ZooConfigError(path, env_id, key, "not supported by pacact train")
+
+    algo_kwargs = {k: v for k, v in hyper.items() if k not in ZOO_KEYS}
+    for key in SCHEDULE_KEYS:
+        if key in algo_kwargs:
+            algo_kwargs[key] = _schedule(path, env_id, key, algo_kwargs[key])
+    wrapper_specs = _wrapper_specs(path, env_id, hyper.get("env_wrapper"))
+    return ZooRun(
+        env_id=env_id,
+        n_timesteps=int(float(hyper["n_timesteps"])),
+        n_envs=int(hyper.get("n_envs", 1)),
+        policy=hyper.get("policy", "ACTPolicy"),
+        algo_kwargs=algo_kwargs,
+        policy_kwargs=_mapping(path, env_id, "policy_kwargs", hyper.get("policy_kwargs", {})),
+        env_kwargs=_mapping(path, env_id, "env_kwargs", hyper.get("env_kwargs", {})),
+        env_wrapper=_compose(path, env_id, wrapper_specs),
+        wrapper_specs=wrapper_specs,
+        raw=hyper,
+    )
+
+
+def _schedule(path, env_id, key, value):
+    """rl-zoo3 schedules: ``lin_<x>`` is linear from x to 0 over training; a number is constant."""
+    if isinstance(value, str):
+        kind, _, initial = value.partition("_")
+        if kind != "lin":
+            raise ZooConfigError(path, env_id, key, f"unknown schedule {value!r} (use lin_<value> or a number)")
+        try:
+            return LinearSchedule(float(initial), 0.0, 1.0)
+        except ValueError as err:
+            raise ZooConfigError(path, env_id, key, f"bad schedule value {value!r}") from err
+    if isinstance(value, int | float):
+        return value if value < 0 else ConstantSchedule(float(value))
+    raise ZooConfigError(path, env_id, key, f"expected a number or lin_<value>, got {value!r}")
+
+
+def _mapping(path, env_id, key, value) -> dict:
+    if isinstance(value, str):
+        try:
+            value = eval(value, {"dict": dict, "list": list, "tuple": tuple})  # noqa: S307 (zoo semantics)
+        except Exception as err:
+            raise ZooConfigError(path, env_id, key, f"cannot evaluate {value!r}: {err}") from err
+    if not isinstance(value, dict):
+        raise ZooConfigError(path, env_id, key, f"expected a mapping, got {type(value).__name__}")
+    return dict(value)
+
+
+def _wrapper_specs(path, env_id, value) -> list[tuple[str, dict]]:
+    if value is None:
+        return []
+    specs = []
+    for item in value if isinstance(value, list) else [value]:
+        if isinstance(item, str):
+            specs.append((item, {}))
+        elif isinstance(item, dict) and len(item) == 1:
+            name, kwargs = next(iter(item.items()))
+            specs.append((name, dict(kwargs or {})))
+        else:
+            expected = "'module.Class' or {module.Class: kwargs}"
+            raise ZooConfigError(path, env_id, "env_wrapper", f"expected {expected}, got {item!r}")
+    return specs
+
+
+def _compose(path, env_id, specs) -> Callable[[gym.Env], gym.Env] | None:
+    if not specs:
+        return None
+    classes = []
+    for name, kwargs in specs:
+        module, _, cls_name = name.rpartition(".")
+        try:
+            classes.append((getattr(importlib.import_module(module), cls_name), kwargs))
+        except (ImportError, AttributeError, ValueError) as err:
+            raise ZooConfigError(path, env_id, "env_wrapper", f"cannot import {name!r}: {err}") from err
+
+    def wrap(env: gym.Env) -> gym.Env:
+        for cls, kwargs in classes:
+            env = cls(env, **kwargs)
+        return env
+
+    return wrap

@@ -1,0 +1,43 @@
+# PAC-ACT hyperparameters, paper scale (GPU), in rl-baselines3-zoo's format. Run with:
+#   pacact train --algo pac_ppo --env MetalTouch-Contour-v0 -conf zoo_configs/pac_ppo.yml --pretrained CKPT -f logs/
+# Values from the paper, Sec. "PPO Training Configuration and Evaluation Metrics" unless noted.
+# Timesteps count chunk decisions (one = c = 8 control steps).
+
+MetalTouch-Contour-v0: &metal_touch
+  n_envs: 16                      # paper: 16 parallel environments
+  n_timesteps: !!float 4e4        # 4e4 chunks x 8 = 3.2e5 control steps (paper: ~320k total training steps)
+  policy: 'ACTPolicy'
+  n_steps: 64                     # 64 chunks = 512 control steps = one training episode per env (not in the paper)
+  batch_size: 32                  # paper: minibatch 32
+  n_epochs: 8                     # paper: 8 PPO epochs
+  gamma: 0.99                     # paper: step-wise gamma; GAE uses Gamma = gamma^c
+  gae_lambda: 0.95                # paper
+  clip_range: 0.2                 # paper: epsilon
+  ent_coef: 0.001                 # paper
+  vf_coef: 0.5                    # SB3 default (paper: c_v, value not given)
+  learning_rate: !!float 1e-6     # paper: actor lr 1e-6 (critic lr = 10 x: policy_kwargs critic_lr_scale)
+  beta1: 3.0                      # paper: KL(pi_old || pi_theta) weight
+  beta2: 2.0                      # paper: baseline-penalty weight
+  env_wrapper:
+    - pacact_sb3.ChunkStepWrapper:
+        chunk_size: 8             # paper: c = 8 (pretrained c0 = 10)
+  env_kwargs:
+    cameras: [front, wrist]       # paper: two RGB cameras, 512 x 512
+    image_size: 512
+    visual_meshes: true
+  policy_kwargs: "dict(log_std_init=-5.5, critic_lr_scale=10.0, value_hidden=(256, 256))"  # paper: log sigma -5.5, critic 1e-5, MLP 256-256-1
+
+MetalTouch-Diamond-v0:
+  <<: *metal_touch
+  n_timesteps: !!float 4e4        # paper: Diamond reaches 95% rollout success at ~250k steps
+  env_kwargs:
+    cameras: [front, wrist]
+    image_size: 512
+    visual_meshes: true
+
+MetalTouch-Cross-v0:
+  <<: *metal_touch
+  env_kwargs:
+    cameras: [front, wrist]
+    image_size: 512
+    visual_meshes: true

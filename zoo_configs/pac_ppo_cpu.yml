@@ -1,0 +1,38 @@
+# PAC-ACT hyperparameters, CPU preset (2 cores), in rl-baselines3-zoo's format. Run with:
+#   pacact train --algo pac_ppo --env MetalTouch-Contour-v0 -conf zoo_configs/pac_ppo_cpu.yml --pretrained CKPT -f logs/
+# It pairs with `pacact pretrain --preset cpu` (state-only ACT: joints + the part's position, no cameras).
+# What differs from the paper (zoo_configs/pac_ppo.yml) and why is noted on each line.
+
+MetalTouch-Contour-v0: &metal_touch
+  n_envs: 4                       # paper 16: 2 cores
+  n_timesteps: !!float 3e3        # 3e3 chunks x 8 = 2.4e4 control steps (paper ~3.2e5): a 2-core budget
+  policy: 'ACTPolicy'
+  n_steps: 64                     # one 512-step episode per env per rollout, as in the paper preset
+  batch_size: 32                  # paper
+  n_epochs: 4                     # paper 8: the update dominates on CPU
+  gamma: 0.99                     # paper
+  gae_lambda: 0.95                # paper
+  clip_range: 0.2                 # paper
+  ent_coef: 0.001                 # paper
+  learning_rate: lin_1e-5         # paper 1e-6 constant: 10x and linearly decayed for the short budget
+  beta1: 3.0                      # paper
+  beta2: 2.0                      # paper
+  env_wrapper:
+    - pacact_sb3.ChunkStepWrapper:
+        chunk_size: 8             # paper
+  env_kwargs:
+    cameras: []                   # state-only variant (the cpu pretrain preset)
+    environment_state: true
+  policy_kwargs: "dict(log_std_init=-5.5, critic_lr_scale=10.0)"  # paper
+
+MetalTouch-Diamond-v0:
+  <<: *metal_touch
+  env_kwargs:
+    cameras: []
+    environment_state: true
+
+MetalTouch-Cross-v0:
+  <<: *metal_touch
+  env_kwargs:
+    cameras: []
+    environment_state: true
