@@ -1,6 +1,7 @@
 """Simulation environments for pacact-sb3; they know nothing about the method.
 
-Importing this package registers the gymnasium ids ``MetalTouch-{Diamond,Cross,Contour}-v0``.
+Importing this package registers the gymnasium ids ``MetalTouch-{Diamond,Cross,Contour}-v0`` and
+``SquareAssembly-v0``.
 """
 
 import os
@@ -29,3 +30,14 @@ for _env_id, _task in METAL_TOUCH_IDS.items():
             kwargs={"task": _task},
             max_episode_steps=TRAIN_EPISODE_STEPS,
         )
+
+# --- SquareAssembly-v0 (robosuite NutAssemblySquare, Panda, OSC_POSE delta actions at 20 Hz) -------------------
+SQUARE_ASSEMBLY_ID = "SquareAssembly-v0"
+SQUARE_EPISODE_STEPS = 500  # robomimic's Square horizon
+
+if SQUARE_ASSEMBLY_ID not in registry:
+    register(
+        id=SQUARE_ASSEMBLY_ID,
+        entry_point="pacact_envs.square_assembly.env:SquareAssemblyEnv",
+        max_episode_steps=SQUARE_EPISODE_STEPS,
+    )

@@ -1,4 +1,4 @@
-"""Record scripted-expert Metal Touch demonstrations as a LeRobotDataset (v3).
+"""Record scripted-expert Metal Touch (or Square Assembly) demonstrations as a LeRobotDataset (v3).
 
 Each attempt runs one expert episode into memory; only successful episodes are handed to LeRobot
 (``add_frame`` / ``save_episode``), so failed ones never touch the disk. The dataset is written into a
@@ -23,8 +23,10 @@ from typing import Any
 
 import numpy as np
 
-from . import EVAL_EPISODE_STEPS, METAL_TOUCH_IDS  # the package sets MUJOCO_GL before MuJoCo loads
+# The package sets MUJOCO_GL before MuJoCo loads.
+from . import EVAL_EPISODE_STEPS, METAL_TOUCH_IDS, SQUARE_ASSEMBLY_ID, SQUARE_EPISODE_STEPS
 from .metal_touch.scene import CAMERA_NAMES, JOINT_NAMES
+from .square_assembly.env import CAMERA_NAMES as SQUARE_CAMERA_NAMES
 
 FPS = 10  # the env's control rate (Hz)
 ROBOT_TYPE = "ur5e"
@@ -32,6 +34,37 @@ FORCE_NAMES = ("fx", "fy", "fz", "tx", "ty", "tz")
 # LeRobot's default codec, SVT-AV1, kills the process with SIGFPE on frames smaller than ~25 px: below this
 # side, videos are H.264 (libx264) in yuv444p, which also takes odd sizes.
 MIN_AV1_IMAGE_SIZE = 32
+
+# --- SquareAssembly-v0 hook: its rate and robot; its features come from the env's spaces ------------------------
+SQUARE_FPS = 20
+SQUARE_ROBOT_TYPE = "panda"
+
+
+def env_features(env) -> dict[str, dict[str, Any]]:
+    """LeRobot feature spec read off an env's observation and action spaces (plus ``observation.force``).
+
+    Images become videos; other keys float32 vectors, named by the env's ``feature_names`` where it has them.
+
+    :param env: a (possibly wrapped) env with a Dict observation space of LeRobot keys and a Box action space.
+    """
+    names = getattr(env.unwrapped, "feature_names", {})
+    features: dict[str, dict[str, Any]] = {}
+    for key, space in env.observation_space.spaces.items():
+        if key.startswith("observation.images."):
+            features[key] = {"dtype": "video", "shape": tuple(space.shape), "names": ["height", "width", "channels"]}
+        else:
+            features[key] = {"dtype": "float32", "shape": tuple(space.shape), "names": _names(names, key, space)}
+    features["observation.force"] = {"dtype": "float32", "shape": (6,), "names": list(FORCE_NAMES)}
+    features["action"] = {
+        "dtype": "float32",
+        "shape": tuple(env.action_space.shape),
+        "names": _names(names, "action", env.action_space),
+    }
+    return features
+
+
+def _names(names: dict, key: str, space) -> list[str]:
+    return list(names[key]) if key in names else [f"{key.rsplit('.', 1)[-1]}_{i}" for i in range(space.shape[0])]
 
 
 @dataclass
@@ -141,41 +174,50 @@ def record_dataset(
     image_size: int = 96,
     environment_state: bool = False,
     overwrite: bool = False,
-    max_steps: int = EVAL_EPISODE_STEPS,
+    max_steps: int | None = None,
     cameras: tuple[str, ...] | list[str] | None = None,
 ) -> RecordingSummary:
-    """Collect successful scripted-expert episodes of a Metal Touch task into a LeRobotDataset v3.
+    """Collect successful scripted-expert episodes of a Metal Touch task or Square Assembly into a LeRobotDataset v3.
 
     Attempt ``i`` resets the env with ``seed + i`` and seeds the expert likewise; failed attempts are
     discarded, until ``episodes`` successes (at most ``2 * episodes + 10`` attempts). Nothing is pushed to
     the Hub; read the result with ``LeRobotDataset(repo_id, root=root)``.
 
-    :param env_id: a Metal Touch gymnasium id, e.g. ``"MetalTouch-Contour-v0"``.
+    :param env_id: a Metal Touch gymnasium id, e.g. ``"MetalTouch-Contour-v0"``, or ``"SquareAssembly-v0"``
+        (recorded at 20 fps, robot type ``panda``).
     :param episodes: successful episodes to keep (>= 1).
     :param root: dataset folder to create; must not exist unless ``overwrite``.
     :param repo_id: LeRobot repo id stored in the metadata (default ``local/<env_id>``).
     :param seed: seed of the first attempt.
     :param variability: expert variability (0 = the nominal expert).
     :param image_size: square camera resolution in pixels.
-    :param environment_state: also record ``observation.environment_state`` (the part's position).
+    :param environment_state: also record ``observation.environment_state`` (the part's position; Square
+        Assembly: the nut's position and quaternion).
     :param overwrite: replace an existing dataset at ``root``, once the new one is complete.
-    :param max_steps: step limit of one attempt (an attempt that hits it counts as failed).
-    :param cameras: recorded cameras (default: all of ``("front", "wrist")``; ``()`` for none).
+    :param max_steps: step limit of one attempt (an attempt that hits it counts as failed); default 600 for
+        Metal Touch (the evaluation limit), 500 for Square Assembly (its horizon).
+    :param cameras: recorded cameras (default: all of ``("front", "wrist")``, Square Assembly
+        ``("agentview", "eye_in_hand")``; ``()`` for none).
     :return: a :class:`RecordingSummary`.
     :raises ValueError: on an unknown env id, ``episodes < 1`` or ``max_steps < 1``.
     :raises FileExistsError: if ``root`` exists and ``overwrite`` is False.
     :raises RuntimeError: if the expert fails too often to reach ``episodes`` successes.
     """
-    if env_id not in METAL_TOUCH_IDS:
-        raise ValueError(f"unknown env id {env_id!r}; record_dataset knows {sorted(METAL_TOUCH_IDS)}")
+    square = env_id == SQUARE_ASSEMBLY_ID  # SquareAssembly-v0 hook
+    if env_id not in METAL_TOUCH_IDS and not square:
+        known = sorted([*METAL_TOUCH_IDS, SQUARE_ASSEMBLY_ID])
+        raise ValueError(f"unknown env id {env_id!r}; record_dataset knows {known}")
+    if max_steps is None:
+        max_steps = SQUARE_EPISODE_STEPS if square else EVAL_EPISODE_STEPS
     if isinstance(episodes, bool) or not isinstance(episodes, int | np.integer) or episodes < 1:
         raise ValueError(f"episodes must be an integer >= 1, got {episodes!r}")
     if isinstance(max_steps, bool) or not isinstance(max_steps, int | np.integer) or max_steps < 1:
         raise ValueError(f"max_steps must be an integer >= 1, got {max_steps!r}")
-    cameras = CAMERA_NAMES if cameras is None else tuple(cameras)
-    unknown = [c for c in cameras if c not in CAMERA_NAMES]
+    known_cameras = SQUARE_CAMERA_NAMES if square else CAMERA_NAMES
+    cameras = known_cameras if cameras is None else tuple(cameras)
+    unknown = [c for c in cameras if c not in known_cameras]
     if unknown:
-        raise ValueError(f"unknown camera(s) {unknown}; Metal Touch has {list(CAMERA_NAMES)}")
+        raise ValueError(f"unknown camera(s) {unknown}; {env_id} has {list(known_cameras)}")
     root = Path(root).expanduser().absolute()
     repo_id = repo_id or f"local/{env_id}"
     _check_root(root, overwrite)
@@ -188,10 +230,12 @@ def record_dataset(
     from tqdm.auto import tqdm
 
     from .metal_touch import MetalTouchExpert
+    from .square_assembly import SquareAssemblyExpert
 
+    expert_class = SquareAssemblyExpert if square else MetalTouchExpert
+    fps, robot_type = (SQUARE_FPS, SQUARE_ROBOT_TYPE) if square else (FPS, ROBOT_TYPE)
     start = time.perf_counter()
-    features = dataset_features(cameras, image_size, environment_state)
-    obs_keys = [k for k in features if k.startswith("observation.") and k != "observation.force"]
+    features = None if square else dataset_features(cameras, image_size, environment_state)
     max_attempts = 2 * int(episodes) + 10
     kept_seeds: list[int] = []
     frames_total = attempts = 0
@@ -209,17 +253,20 @@ def record_dataset(
             image_size=image_size,
             environment_state=environment_state,
         )
-        task = env.unwrapped.task.description
+        if square:
+            features = env_features(env)
+        obs_keys = [k for k in features if k.startswith("observation.") and k != "observation.force"]
+        task = env.unwrapped.task_description if square else env.unwrapped.task.description
         root.parent.mkdir(parents=True, exist_ok=True)
         # A fresh sibling folder per run (same filesystem, so the final rename is atomic); LeRobot wants to
         # create the dataset folder itself, hence the dataset lives one level below.
         staging = Path(tempfile.mkdtemp(prefix=f"{root.name}.partial-", dir=root.parent))
         dataset = LeRobotDataset.create(
             repo_id=repo_id,
-            fps=FPS,
+            fps=fps,
             features=features,
             root=staging / "dataset",
-            robot_type=ROBOT_TYPE,
+            robot_type=robot_type,
             use_videos=True,
             rgb_encoder=_video_encoder(image_size),
             video_backend="pyav",  # decoding backend of this handle; torchcodec needs a system FFmpeg
@@ -233,7 +280,7 @@ def record_dataset(
                     )
                 episode_seed = seed + attempts
                 attempts += 1
-                expert = MetalTouchExpert(env, variability=variability, seed=episode_seed)
+                expert = expert_class(env, variability=variability, seed=episode_seed)
                 frames, success = _run_expert_episode(env, expert, episode_seed, obs_keys)
                 if success:
                     for frame in frames:
@@ -268,7 +315,7 @@ def record_dataset(
         episodes=len(kept_seeds),
         attempts=attempts,
         frames=frames_total,
-        fps=FPS,
+        fps=fps,
         features=list(features),
         elapsed_s=time.perf_counter() - start,
         seeds=kept_seeds,

@@ -1,0 +1,221 @@
+"""SquareAssembly-v0: env API, seeding, the scripted expert and a LeRobotDataset round trip (offline, small)."""
+
+from __future__ import annotations
+
+import socket
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pacact_envs  # noqa: F401  (registers the ids, sets MUJOCO_GL before MuJoCo loads)
+import pytest
+from pacact_envs.square_assembly import SquareAssemblyEnv, SquareAssemblyExpert
+
+ENV_ID = "SquareAssembly-v0"
+IMAGE_SIZE = 32
+
+
+@pytest.fixture(scope="module")
+def offline():
+    """Make any attempt to reach the network fail loudly (and tell huggingface_hub it is offline)."""
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("HF_HUB_OFFLINE", "1")
+        connect = socket.socket.connect
+
+        def guarded_connect(self, address):
+            if self.family in (socket.AF_INET, socket.AF_INET6):
+                raise AssertionError(f"network access attempted: {address}")
+            return connect(self, address)
+
+        mp.setattr(socket.socket, "connect", guarded_connect)
+        yield
+
+
+@pytest.fixture(scope="module")
+def env():
+    """The registered env with both cameras at a small size, the nut pose in the observation."""
+    env = gym.make(ENV_ID, image_size=IMAGE_SIZE, environment_state=True, render_mode="rgb_array", render_size=48)
+    yield env
+    env.close()
+
+
+@pytest.fixture(scope="module")
+def state_env():
+    env = SquareAssemblyEnv(cameras=())
+    yield env
+    env.close()
+
+
+def test_registration_and_spaces(env):
+    assert env.spec.max_episode_steps == 500
+    base = env.unwrapped
+    assert base.control_dt == pytest.approx(0.05) and env.metadata["render_fps"] == 20
+    spaces = env.observation_space.spaces
+    assert spaces["observation.state"].shape == (9,) and spaces["observation.state"].dtype == np.float32
+    assert spaces["observation.environment_state"].shape == (7,)
+    for cam in ("agentview", "eye_in_hand"):
+        assert spaces[f"observation.images.{cam}"].shape == (IMAGE_SIZE, IMAGE_SIZE, 3)
+    assert env.action_space.shape == (7,) and np.all(env.action_space.low == -1) and np.all(env.action_space.high == 1)
+    obs, info = env.reset(seed=0)
+    assert env.observation_space.contains(obs)
+    for cam in ("agentview", "eye_in_hand"):
+        image = obs[f"observation.images.{cam}"]
+        assert image.dtype == np.uint8 and image.std() > 5  # a rendered scene, not a blank frame
+    assert set(info) >= {"force_torque", "f_total", "is_success", "n_regions_touched"}
+    assert info["force_torque"].shape == (6,) and info["n_regions_touched"] == 0 and not info["is_success"]
+    frame = env.render()
+    assert frame.shape == (48, 48, 3) and frame.dtype == np.uint8
+
+
+def test_check_env(env, state_env):
+    from gymnasium.utils.env_checker import check_env as gym_check_env
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # SB3's advice about image spaces / normalisation
+        gym_check_env(env.unwrapped, skip_render_check=False)
+        sb3_check_env(env.unwrapped, warn=False)
+        sb3_check_env(state_env, warn=False)
+
+
+def _rollout(env, seed: int | None, steps: int = 8) -> list[dict]:
+    obs, _ = env.reset(seed=seed)
+    out = [obs]
+    rng = np.random.default_rng(123)
+    for _ in range(steps):
+        obs, *_ = env.step(rng.uniform(-1, 1, size=7).astype(np.float32))
+        out.append(obs)
+    return out
+
+
+def test_seeded_resets_reproduce(state_env):
+    base = state_env
+    base.reset(seed=11)
+    nut_11 = base.nut_position
+    a = _rollout(base, seed=7)
+    b = _rollout(base, seed=7)  # same seed, after a different episode: the same episode again
+    for x, y in zip(a, b, strict=True):
+        np.testing.assert_array_equal(x["observation.state"], y["observation.state"])
+    base.reset(seed=7)
+    nut_7 = base.nut_position
+    base.reset(seed=7)
+    np.testing.assert_array_equal(nut_7, base.nut_position)
+    assert np.linalg.norm(nut_7[:2] - nut_11[:2]) > 1e-4  # another seed, another nut placement
+    # Unseeded resets continue the seeded stream deterministically.
+    base.reset(seed=3)
+    base.reset()
+    first = base.nut_position
+    base.reset(seed=3)
+    base.reset()
+    np.testing.assert_array_equal(first, base.nut_position)
+
+
+def test_images_upright_and_render_skipping(env):
+    base = env.unwrapped
+    obs, _ = env.reset(seed=1)
+    image = obs["observation.images.agentview"].astype(float)
+    # agentview looks down on the table from the front: the white table fills the bottom, not the top.
+    assert image[-8:].mean() > image[:4].mean()
+    base.render_observations = False
+    try:
+        skipped, *_ = env.step(np.zeros(7, np.float32))
+    finally:
+        base.render_observations = True
+    np.testing.assert_array_equal(skipped["observation.images.agentview"], obs["observation.images.agentview"])
+    assert skipped["observation.images.agentview"] is not obs["observation.images.agentview"]
+
+
+def test_expert_succeeds(state_env):
+    env = gym.wrappers.TimeLimit(state_env, max_episode_steps=500)
+    for seed in (0, 1):
+        expert = SquareAssemblyExpert(env, variability=1.0, seed=seed)
+        obs, info = env.reset(seed=seed)
+        expert.reset()
+        progress, peak = [info["n_regions_touched"]], 0.0
+        for _ in range(500):
+            action = expert.act(obs)
+            assert action.shape == (7,) and np.all(np.abs(action) <= 1)
+            obs, reward, terminated, truncated, info = env.step(action)
+            progress.append(info["n_regions_touched"])
+            peak = max(peak, info["f_total"])
+            if terminated or truncated:
+                break
+        assert terminated and info["is_success"] and reward == pytest.approx(1.0), f"seed {seed}"
+        assert progress[-1] == 4 and np.all(np.diff(progress) >= 0)  # progress stages never go back
+        assert np.isfinite(peak) and peak > 0.1  # the held nut and the contacts load the wrist sensor
+
+
+def test_expert_needs_reset(state_env):
+    with pytest.raises(RuntimeError, match="reset"):
+        SquareAssemblyExpert(state_env).act()
+    with pytest.raises(TypeError, match="SquareAssemblyEnv"):
+        SquareAssemblyExpert(gym.make("CartPole-v1"))
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"cameras": ("frontview",)}, "unknown camera"),
+        ({"cameras": "agentview"}, "tuple of camera names"),
+        ({"cameras": ("agentview", "agentview")}, "repeat"),
+        ({"image_size": 8}, "image_size"),
+        ({"image_size": 84.0}, "image_size"),
+        ({"image_size": True}, "image_size"),
+        ({"render_mode": "human"}, "render_mode"),
+    ],
+)
+def test_bad_constructor_input(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        SquareAssemblyEnv(**kwargs)
+
+
+def test_bad_actions(state_env):
+    state_env.reset(seed=0)
+    with pytest.raises(ValueError, match=r"shape \(7,\)"):
+        state_env.step(np.zeros(6))
+    with pytest.raises(ValueError, match=r"shape \(7,\)"):
+        state_env.step(np.zeros((1, 7)))
+    before = state_env.eef_position
+    action = np.zeros(7)
+    action[2] = np.nan
+    obs, reward, terminated, truncated, info = state_env.step(action)
+    assert truncated and not terminated and reward == 0.0
+    assert info["invalid_action"] and "NaN" in info["truncation_reason"]
+    np.testing.assert_array_equal(before, state_env.eef_position)  # nothing was simulated
+    assert np.all(np.isfinite(obs["observation.state"]))
+
+
+def test_dataset_round_trip(tmp_path, offline):
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+    from pacact_envs.recording import record_dataset
+
+    root = tmp_path / "square"
+    summary = record_dataset(ENV_ID, 1, root, repo_id="test/square", image_size=IMAGE_SIZE, environment_state=True)
+    assert summary.episodes == 1 and summary.fps == 20 and summary.frames < 500
+    ds = LeRobotDataset("test/square", root=root)
+    assert ds.fps == 20 and ds.num_episodes == 1 and len(ds) == summary.frames
+    assert ds.meta.robot_type == "panda"
+    assert sorted(ds.meta.video_keys) == ["observation.images.agentview", "observation.images.eye_in_hand"]
+    assert ds.features["action"]["names"] == ["dx", "dy", "dz", "dax", "day", "daz", "gripper"]
+    assert len(ds.features["observation.state"]["names"]) == 9
+    item = ds[len(ds) - 1]
+    for key, shape in [
+        ("observation.state", (9,)),
+        ("observation.environment_state", (7,)),
+        ("observation.force", (6,)),
+        ("action", (7,)),
+        ("observation.images.agentview", (3, IMAGE_SIZE, IMAGE_SIZE)),
+        ("observation.images.eye_in_hand", (3, IMAGE_SIZE, IMAGE_SIZE)),
+    ]:
+        assert tuple(item[key].shape) == shape, key
+    assert "square peg" in item["task"]
+    actions = np.stack(ds.hf_dataset["action"])
+    assert np.all(np.abs(actions) <= 1) and actions[:, 6].min() < 0 < actions[:, 6].max()  # gripper opened/closed
+
+
+def test_record_bad_camera(tmp_path):
+    from pacact_envs.recording import record_dataset
+
+    with pytest.raises(ValueError, match="agentview"):
+        record_dataset(ENV_ID, 1, tmp_path / "ds", cameras=("front",))
+    assert not (tmp_path / "ds").exists()
