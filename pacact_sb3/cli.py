@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import sys
 
+from .demo import DemoConfig
+
 
 def _collect(args: argparse.Namespace) -> int:
     from pacact_envs.recording import record_dataset
@@ -85,6 +87,15 @@ def _export(args: argparse.Namespace) -> int:
     model = PACPPO.load(args.model, device="cpu")
     out = model.export_lerobot(args.out, overwrite=args.overwrite)
     print(f"LeRobot ACT checkpoint written to {out} (load it with ACTPolicy.from_pretrained)")
+    return 0
+
+
+def _demo(args: argparse.Namespace) -> int:
+    from .demo import run_demo
+
+    config = DemoConfig(demonstrations=args.demonstrations, pretrain_steps=args.pretrain_steps,
+                        pacact_timesteps=args.timesteps, eval_episodes=args.episodes)
+    run_demo(args.out, config)
     return 0
 
 
@@ -188,6 +199,24 @@ def build_parser() -> argparse.ArgumentParser:
     ex.add_argument("--out", required=True, help="checkpoint folder to write")
     ex.add_argument("--overwrite", action="store_true")
     ex.set_defaults(func=_export)
+
+    defaults = DemoConfig()
+    demo = sub.add_parser(
+        "demo",
+        help="the whole pipeline on Contour at CPU scale: BC vs PAC-ACT, before/after table and report",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog=(
+            "example:\n  pacact demo --out runs/demo      # ~45 min on 2 CPU cores; rerun to resume\n"
+            "Stages: collect -> pretrain -> evaluate BC -> PAC-ACT -> export -> evaluate PAC-ACT -> report."
+        ),
+    )
+    demo.add_argument("--out", default="runs/demo", help="run folder")
+    demo.add_argument("--demonstrations", type=int, default=defaults.demonstrations)
+    demo.add_argument("--pretrain-steps", type=int, default=defaults.pretrain_steps, help="default: the cpu preset's")
+    demo.add_argument("--timesteps", type=int, default=defaults.pacact_timesteps,
+                      help="PAC-ACT chunk steps (default: zoo_configs/pac_ppo_cpu.yml's n_timesteps)")
+    demo.add_argument("--episodes", type=int, default=defaults.eval_episodes, help="evaluation episodes")
+    demo.set_defaults(func=_demo)
     return parser
 
 

@@ -47,6 +47,25 @@ class EvaluationResult:
     peak_cuda_mb: float | None
     max_steps: int
 
+    def to_dict(self) -> dict:
+        """Everything, JSON-ready (per-step forces included), for :meth:`from_dict`."""
+        return {
+            "policy": self.policy, "env_id": self.env_id, "max_steps": self.max_steps,
+            "peak_rss_mb": self.peak_rss_mb, "peak_cuda_mb": self.peak_cuda_mb,
+            "decision_seconds": list(self.decision_seconds),
+            "episodes": [{"seed": e.seed, "success": e.success, "steps": e.steps, "regions": e.regions_touched,
+                          "forces": e.forces.tolist(), "control_dt": e.control_dt} for e in self.episodes],
+        }
+
+    @classmethod
+    def from_dict(cls, data: dict) -> EvaluationResult:
+        episodes = [EpisodeRecord(seed=e["seed"], success=e["success"], steps=e["steps"], regions_touched=e["regions"],
+                                  forces=np.asarray(e["forces"], dtype=np.float32), control_dt=e["control_dt"])
+                    for e in data["episodes"]]
+        return cls(policy=data["policy"], env_id=data["env_id"], episodes=episodes,
+                   decision_seconds=data["decision_seconds"], peak_rss_mb=data["peak_rss_mb"],
+                   peak_cuda_mb=data["peak_cuda_mb"], max_steps=data["max_steps"])
+
     def summary(self) -> dict:
         """All paper metrics as one flat dict (JSON-ready)."""
         return {
