@@ -1,6 +1,12 @@
 """pacact-sb3: post-train LeRobot ACT policies with chunk-level PPO (PAC-ACT) in Stable-Baselines3."""
 
-import pacact_envs  # noqa: F401  (registers the gymnasium ids, sets MUJOCO_GL=egl)
+import os
+
+# Idle OpenMP threads sleep instead of spinning: on 2 shared cores torch ran 5-20x slower with spinning
+# threads competing with MuJoCo and other processes (measured). Only effective before torch is imported.
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+
+import pacact_envs  # noqa: E402,F401  (registers the gymnasium ids, sets MUJOCO_GL=egl)
 
 # Public API, imported lazily (torch + SB3 + LeRobot take seconds; `import pacact_sb3` for env ids stays fast).
 _LAZY = {"ChunkStepWrapper": ".wrappers", "ACTActorCriticPolicy": ".policies", "PACPPO": ".pac_ppo"}

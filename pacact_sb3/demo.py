@@ -30,7 +30,7 @@ class DemoConfig:
     """The demo's embedded defaults (2 CPU cores, about 45 minutes)."""
 
     env_id: str = "MetalTouch-Contour-v0"
-    demonstrations: int = 20  # few demonstrations, so that behaviour cloning is good but not perfect
+    demonstrations: int | None = None  # None: the pretrain preset's (cpu: 10, so BC is good but not perfect)
     expert_variability: float = 1.0
     pretrain_preset: str = "cpu"
     pretrain_steps: int | None = None  # None: the preset's
@@ -68,8 +68,9 @@ def run_demo(out: str | Path = "runs/demo", config: DemoConfig | None = None, zo
         print(f"[demo] {name}: {timings[name]:.0f} s")
 
     dataset, act_dir = out / "dataset", out / "act"
+    demonstrations = cfg.demonstrations or preset.episodes
     stage("collect", dataset.exists(), lambda: print(record_dataset(
-        cfg.env_id, cfg.demonstrations, dataset, seed=cfg.seed, variability=cfg.expert_variability,
+        cfg.env_id, demonstrations, dataset, seed=cfg.seed, variability=cfg.expert_variability,
         environment_state=preset.environment_state, cameras=None if preset.images else ())))
     stage("pretrain", act_dir.exists(), lambda: pretrain(
         dataset, act_dir, preset=cfg.pretrain_preset, steps=cfg.pretrain_steps, resume=True, seed=cfg.seed,
@@ -93,7 +94,7 @@ def run_demo(out: str | Path = "runs/demo", config: DemoConfig | None = None, zo
                for name in ("eval_bc.json", "eval_pacact.json")]
     (out / "timings.json").write_text(json.dumps(timings, indent=2))
     notes = (
-        f"Set-up: {cfg.env_id}, {cfg.demonstrations} scripted-expert demonstrations (variability "
+        f"Set-up: {cfg.env_id}, {demonstrations} scripted-expert demonstrations (variability "
         f"{cfg.expert_variability}), ACT pretrained with the `{cfg.pretrain_preset}` preset "
         f"({cfg.pretrain_steps or preset.steps} steps, inputs: joints + part position), PAC-ACT with "
         f"`{Path(zoo_config).name}`; both evaluated on the same {cfg.eval_episodes} deterministic episodes "

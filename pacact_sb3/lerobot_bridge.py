@@ -41,9 +41,7 @@ CHECKPOINT_FILES = (
 
 
 # ------------------------------------------------------------------------------------------ observations
-def observation_to_batch(
-    observation: Mapping[str, Any], device: str | torch.device = "cpu"
-) -> dict[str, torch.Tensor]:
+def observation_to_batch(observation: Mapping[str, Any], device: str | torch.device = "cpu") -> dict[str, torch.Tensor]:
     """Convert one raw env observation into a LeRobot policy batch of size 1.
 
     Same conversion as LeRobot's ``lerobot.envs.utils.preprocess_observation``: images H x W x 3 uint8 become
@@ -59,9 +57,7 @@ def observation_to_batch(
         tensor = torch.as_tensor(np.asarray(value))
         if key.startswith(OBS_IMAGES_PREFIX):
             if tensor.dtype != torch.uint8 or tensor.shape[-1] != 3 or tensor.ndim not in (3, 4):
-                raise ValueError(
-                    f"{key}: expected an H x W x 3 uint8 image, got {tuple(tensor.shape)} {tensor.dtype}"
-                )
+                raise ValueError(f"{key}: expected an H x W x 3 uint8 image, got {tuple(tensor.shape)} {tensor.dtype}")
             tensor = tensor.unsqueeze(0) if tensor.ndim == 3 else tensor
             tensor = tensor.permute(0, 3, 1, 2).to(torch.float32).div_(255.0).contiguous()
         else:
@@ -119,9 +115,7 @@ def env_kwargs_from_features(input_features: Mapping[str, PolicyFeature]) -> dic
     :param input_features: ``policy.config.input_features``.
     :return: ``{"cameras": (...), "environment_state": bool}`` plus ``"image_size"`` when there are cameras.
     """
-    cameras = tuple(
-        k.removeprefix(OBS_IMAGES_PREFIX) for k in input_features if k.startswith(OBS_IMAGES_PREFIX)
-    )
+    cameras = tuple(k.removeprefix(OBS_IMAGES_PREFIX) for k in input_features if k.startswith(OBS_IMAGES_PREFIX))
     kwargs: dict[str, Any] = {"cameras": cameras, "environment_state": OBS_ENV_STATE in input_features}
     if cameras:
         sizes = {tuple(input_features[OBS_IMAGES_PREFIX + c].shape[1:]) for c in cameras}
@@ -194,15 +188,11 @@ def check_dataset_matches_env(
     }
     for key in sorted(set(data) | set(env_shapes)):
         if key not in env_shapes:
-            raise ValueError(
-                f"dataset feature {key!r} is not in the observations of {env_id} {dict(env_kwargs or {})}"
-            )
+            raise ValueError(f"dataset feature {key!r} is not in the observations of {env_id} {dict(env_kwargs or {})}")
         if key not in data:
             raise ValueError(f"{env_id} observes {key!r} but the dataset has no such feature")
         if data[key] != env_shapes[key]:
-            raise ValueError(
-                f"{key!r}: dataset shape {data[key]} != {env_id} shape {env_shapes[key]} (C x H x W)"
-            )
+            raise ValueError(f"{key!r}: dataset shape {data[key]} != {env_id} shape {env_shapes[key]} (C x H x W)")
     tasks = list(dataset_meta.tasks.index)
     if task is not None and task not in tasks:
         raise ValueError(f"'task': the dataset holds {tasks}, {env_id} is {task!r}")

@@ -36,7 +36,7 @@ if TYPE_CHECKING:
     from lerobot.policies.act.configuration_act import ACTConfig
 
 logger = logging.getLogger(__name__)
-PRESET_FILE = "pretrain_preset.json"  # beside LeRobot's training-state files: what a resumed run reuses
+RUN_FILE = "pretrain_run.json"  # beside LeRobot's training-state files: preset and seed a resumed run reuses
 
 
 @dataclass(frozen=True)
@@ -47,6 +47,7 @@ class PretrainPreset:
     :param images: use the dataset's cameras (at the dataset's resolution) as inputs.
     :param environment_state: use ``observation.environment_state`` (the part's position) as an input.
     :param steps: optimizer steps.
+    :param episodes: demonstrations the preset is sized for: what to record for it (the paper: 800).
     :param batch_size: samples per step.
     :param lr: AdamW learning rate of everything but the backbone (LeRobot ACT: 1e-5).
     :param lr_backbone: AdamW learning rate of the ResNet backbone.
@@ -79,6 +80,7 @@ class PretrainPreset:
     images: bool
     environment_state: bool
     steps: int
+    episodes: int
     batch_size: int = 8
     lr: float = 1e-5
     lr_backbone: float = 1e-5
@@ -158,25 +160,29 @@ PRESETS: dict[str, PretrainPreset] = {
         images=True,
         environment_state=False,
         steps=200_000,
+        episodes=800,
         num_workers=4,
         log_freq=200,
         save_freq=20_000,
     ),
-    # 2 CPU cores: no cameras (joints + the part's position, which ACT accepts instead of images), FFN 1024
-    # and no CVAE (~195 ms per batch-32 step, ENVIRONMENT.md); K=100 and c0=10 kept; ~20 minutes.
+    # 2 CPU cores: no cameras (joints + the part's position, which ACT accepts instead of images), FFN 1024,
+    # no CVAE (~0.2 s per batch-32 step), K=100 and c0=10 kept. Sized for a BC policy that succeeds sometimes,
+    # as the paper's (60% on Contour): with the part's position known, 20+ demonstrations or 400+ steps on
+    # 10 already give 90-100% success, 10 demonstrations x 300 steps ~50% (about 2 minutes on 2 cores).
     "cpu": PretrainPreset(
         name="cpu",
         images=False,
         environment_state=True,
-        steps=5_000,
+        steps=300,
+        episodes=10,
         batch_size=32,
         lr=1e-4,
         lr_backbone=1e-4,
         dim_feedforward=1024,
         use_vae=False,
         cache_items=True,
-        log_freq=50,
-        save_freq=1_000,
+        log_freq=10,
+        save_freq=100,
     ),
     # Tests: a few steps of a tiny transformer (the ResNet-18 backbone is the smallest ACT accepts).
     "tiny": PretrainPreset(
@@ -184,6 +190,7 @@ PRESETS: dict[str, PretrainPreset] = {
         images=True,
         environment_state=True,
         steps=4,
+        episodes=2,
         batch_size=4,
         lr=1e-3,
         lr_backbone=1e-3,
@@ -244,7 +251,8 @@ def pretrain(
     :param repo_id: LeRobot repo id of the dataset (only a label offline; default ``local/<folder name>``).
     :param steps: total optimizer steps (default: the preset's); with ``resume`` the count continues.
     :param resume: continue from the newest training checkpoint of this ``out_dir``, with the policy,
-        processors, optimizer, RNG, data order and preset saved there (``preset`` is then not used).
+        processors, optimizer, RNG, data order, preset and seed saved there (``preset``, ``seed`` unused);
+        without a checkpoint, start from scratch (so a pipeline can always pass ``resume=True``).
     :param seed: seed of initialisation and data order.
     :param device: torch device (``"cpu"``, ``"cuda"``).
     :param log_dir: tensorboard folder (default ``<out_dir>.training/logs``).
@@ -256,7 +264,7 @@ def pretrain(
     :param progress: show a tqdm progress bar.
     :return: ``out_dir``.
     :raises ValueError: on an unknown preset, bad ``steps``, or a dataset that does not match ``env_id``.
-    :raises FileNotFoundError: if ``dataset_root`` is not a LeRobot dataset, or ``resume`` finds nothing.
+    :raises FileNotFoundError: if ``dataset_root`` is not a LeRobot dataset.
     :raises FileExistsError: if ``out_dir`` exists (without ``overwrite``), or training checkpoints exist
         and neither ``resume`` nor ``overwrite`` is set.
     """
@@ -266,9 +274,7 @@ def pretrain(
         raise ValueError(f"steps must be an integer >= 1, got {steps!r}")
     dataset_root = Path(dataset_root).expanduser().absolute()
     if not (dataset_root / "meta" / "info.json").is_file():
-        what = (
-            "does not exist" if not dataset_root.exists() else "is not a LeRobot dataset (no meta/info.json)"
-        )
+        what = "does not exist" if not dataset_root.exists() else "is not a LeRobot dataset (no meta/info.json)"
         raise FileNotFoundError(f"dataset folder {dataset_root} {what}")
     out_dir = Path(out_dir).expanduser().absolute()
     if out_dir.exists() and not overwrite:
@@ -276,9 +282,11 @@ def pretrain(
     train_dir = training_dir(out_dir)
     last = train_dir / "checkpoints" / "last"
     if resume and not last.exists():
-        raise FileNotFoundError(f"nothing to resume: no training checkpoint at {last}")
-    if resume:  # the interrupted run's hyperparameters; only the total step count may change
-        cfg = PretrainPreset(**_read_json(last / "training_state" / PRESET_FILE))
+        logger.info("no training checkpoint at %s to resume: training from scratch", last)
+        resume = False
+    if resume:  # the interrupted run's hyperparameters and seed; only the total step count may change
+        run = _read_json(last / "training_state" / RUN_FILE)
+        cfg, seed = PretrainPreset(**run["preset"]), run["seed"]
     if steps is not None:
         cfg = replace(cfg, steps=steps)
     if not resume and (train_dir / "checkpoints").exists():
@@ -308,6 +316,11 @@ def pretrain(
     if resume:
         policy, preprocessor, postprocessor = load_act_checkpoint(last / "pretrained_model", device=device)
         config = policy.config
+        if set(config.input_features) != set(input_features):
+            raise ValueError(
+                f"the checkpoint was trained on {sorted(config.input_features)}, this dataset gives "
+                f"{sorted(input_features)}: resume on the dataset of the interrupted run"
+            )
     else:
         from lerobot.policies.factory import make_policy, make_pre_post_processors
         from lerobot.utils.random_utils import set_seed
@@ -406,9 +419,7 @@ def _train(
     policy.train()
     window: dict[str, list[float]] = {}
     logged: dict[str, float] = {}
-    bar = tqdm(
-        total=cfg.steps, initial=step, desc=f"pretrain ACT ({cfg.name})", unit="step", disable=not progress
-    )
+    bar = tqdm(total=cfg.steps, initial=step, desc=f"pretrain ACT ({cfg.name})", unit="step", disable=not progress)
     start = time.perf_counter()
     try:
         while step < cfg.steps:
@@ -430,14 +441,11 @@ def _train(
                 means = {key: sum(values) / len(values) for key, values in window.items()}
                 for key, value in means.items():
                     writer.add_scalar(f"pretrain/{key}", value, step)
-                writer.add_scalar(
-                    "pretrain/steps_per_s", len(window["loss"]) / (time.perf_counter() - start), step
-                )
+                writer.add_scalar("pretrain/steps_per_s", len(window["loss"]) / (time.perf_counter() - start), step)
                 bar.set_postfix(loss=f"{means['loss']:.4f}")
                 window, start, logged = {}, time.perf_counter(), means
             if step % cfg.save_freq == 0 or step == cfg.steps:
-                _save_training_checkpoint(train_dir, step, cfg, policy, processors, optimizer, logged)
-                policy.train()
+                _save_training_checkpoint(train_dir, step, cfg, seed, policy, processors, optimizer, logged)
     finally:
         bar.close()
         writer.close()
@@ -460,7 +468,14 @@ class _ItemCache(torch.utils.data.Dataset):
 
 
 def _save_training_checkpoint(
-    train_dir: Path, step: int, cfg: PretrainPreset, policy, processors: tuple, optimizer, losses: dict
+    train_dir: Path,
+    step: int,
+    cfg: PretrainPreset,
+    seed: int,
+    policy,
+    processors: tuple,
+    optimizer,
+    losses: dict,
 ) -> None:
     """Write ``checkpoints/<step>`` atomically, point ``last`` at it and delete the older ones.
 
@@ -476,7 +491,7 @@ def _save_training_checkpoint(
         save_act_checkpoint(policy, *processors, staging / "pretrained_model")
         save_training_state(staging, step, optimizer, batch_size=cfg.batch_size, num_processes=1)
         (staging / "training_state" / "losses.json").write_text(json.dumps({"step": step, **losses}))
-        (staging / "training_state" / PRESET_FILE).write_text(json.dumps(asdict(cfg), indent=2))
+        (staging / "training_state" / RUN_FILE).write_text(json.dumps({"preset": asdict(cfg), "seed": seed}))
         if final.exists():
             shutil.rmtree(final)
         staging.rename(final)

@@ -98,9 +98,9 @@ def test_resume_continues_the_step_count(state_dataset, tmp_path):
     assert len(list((training_dir(out) / "checkpoints").iterdir())) == 2  # the newest one and ``last``
 
 
-def test_resume_without_checkpoint_raises(state_dataset, tmp_path):
-    with pytest.raises(FileNotFoundError, match="nothing to resume"):
-        pretrain(state_dataset, tmp_path / "act", preset="tiny", resume=True, progress=False)
+def test_resume_without_checkpoint_starts_from_scratch(state_dataset, tmp_path):
+    out = pretrain(state_dataset, tmp_path / "act", preset="tiny", steps=2, resume=True, progress=False)
+    assert _training_step(out) == 2
 
 
 def test_existing_out_dir_is_never_overwritten(state_dataset, tmp_path):
