@@ -21,6 +21,10 @@ import json
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from .pretrain import PretrainPreset
 
 ZOO_CPU = Path(__file__).resolve().parent.parent / "zoo_configs" / "pac_ppo_cpu.yml"
 
@@ -32,7 +36,7 @@ class DemoConfig:
     env_id: str = "MetalTouch-Contour-v0"
     demonstrations: int | None = None  # None: the pretrain preset's (cpu: 10, so BC is good but not perfect)
     expert_variability: float = 1.0
-    pretrain_preset: str = "cpu"
+    pretrain_preset: str | PretrainPreset = "cpu"
     pretrain_steps: int | None = None  # None: the preset's
     pacact_timesteps: int | None = None  # chunk steps; None: the zoo cpu section's n_timesteps
     eval_episodes: int = 50
@@ -95,7 +99,7 @@ def run_demo(out: str | Path = "runs/demo", config: DemoConfig | None = None, zo
     (out / "timings.json").write_text(json.dumps(timings, indent=2))
     notes = (
         f"Set-up: {cfg.env_id}, {demonstrations} scripted-expert demonstrations (variability "
-        f"{cfg.expert_variability}), ACT pretrained with the `{cfg.pretrain_preset}` preset "
+        f"{cfg.expert_variability}), ACT pretrained with the `{preset.name}` preset "
         f"({cfg.pretrain_steps or preset.steps} steps, inputs: joints + part position), PAC-ACT with "
         f"`{Path(zoo_config).name}`; both evaluated on the same {cfg.eval_episodes} deterministic episodes "
         f"(reset seeds {cfg.eval_seed}0000-{cfg.eval_seed}{cfg.eval_episodes - 1:04d}), limit 600 steps.\n\n"

@@ -1,0 +1,95 @@
+"""`pacact demo` end to end and the pretrain / eval / train subcommands, all at tiny scale."""
+
+import json
+from dataclasses import replace
+
+import pytest
+import torch
+from lerobot.policies.act.modeling_act import ACTPolicy
+
+import pacact_sb3  # noqa: F401
+from pacact_sb3.cli import main
+from pacact_sb3.demo import DemoConfig, run_demo
+from pacact_sb3.pretrain import get_preset
+
+torch.set_num_threads(1)
+ENV_ID = "MetalTouch-Contour-v0"
+TINY_ZOO = """
+MetalTouch-Contour-v0:
+  n_envs: 2
+  n_timesteps: 16
+  policy: 'ACTPolicy'
+  n_steps: 8
+  batch_size: 8
+  n_epochs: 1
+  learning_rate: lin_1e-4
+  env_wrapper:
+    - pacact_sb3.ChunkStepWrapper:
+        chunk_size: 8
+  env_kwargs:
+    cameras: []
+    environment_state: true
+  policy_kwargs: "dict(log_std_init=-5.5)"
+"""
+
+
+@pytest.fixture(scope="module")
+def demo_run(tmp_path_factory):
+    root = tmp_path_factory.mktemp("demo")
+    zoo = root / "tiny_zoo.yml"
+    zoo.write_text(TINY_ZOO)
+    config = DemoConfig(demonstrations=2, pretrain_preset=replace(get_preset("tiny"), images=False),
+                        eval_episodes=2)
+    report = run_demo(root / "run", config, zoo_config=zoo, progress=False)
+    return root, report, config, zoo
+
+
+def test_demo_writes_the_before_after_report(demo_run):
+    root, report, _, _ = demo_run
+    run = root / "run"
+    text = report.read_text()
+    assert "ACT (BC)" in text and "PAC-ACT" in text
+    assert "Success (4 regions)" in text and "Ratio of episodes with force > 60N" in text
+    results = json.loads((report.parent / "results.json").read_text())
+    assert set(results) == {"ACT (BC)", "PAC-ACT"}
+    bc, rl = results["ACT (BC)"], results["PAC-ACT"]
+    # Same deterministic episodes for both methods.
+    assert [e["seed"] for e in bc["per_episode"]] == [e["seed"] for e in rl["per_episode"]]
+    assert (report.parent / "force_distribution.png").stat().st_size > 1000
+    assert ACTPolicy.from_pretrained(run / "act_pacact").config.n_action_steps == 8
+
+
+def test_demo_resumes_by_skipping_finished_stages(demo_run, capsys):
+    root, report, config, zoo = demo_run
+    before = (root / "run" / "eval_bc.json").stat().st_mtime
+    run_demo(root / "run", config, zoo_config=zoo, progress=False)
+    out = capsys.readouterr().out
+    assert out.count("already done, skipped") == 6
+    assert (root / "run" / "eval_bc.json").stat().st_mtime == before
+
+
+def test_pretrain_eval_train_subcommands(demo_run, tmp_path):
+    root, _, _, zoo = demo_run
+    run = root / "run"
+    act = tmp_path / "act"
+    assert main(["pretrain", "--dataset", str(run / "dataset"), "--preset", "tiny", "--out", str(act),
+                 "--steps", "2"]) == 0
+    assert (act / "model.safetensors").exists()
+    with pytest.raises(FileExistsError):  # never overwrites a checkpoint unless asked
+        main(["pretrain", "--dataset", str(run / "dataset"), "--preset", "tiny", "--out", str(act)])
+
+    final = run / "logs" / "pac_ppo" / f"{ENV_ID}_s0" / "final_model.zip"
+    out = tmp_path / "eval"
+    assert main(["eval", "--env", ENV_ID, "--compare", str(run / "act"), str(final), "--episodes", "1",
+                 "--seeds", "7", "--max-steps", "24", "--out", str(out)]) == 0
+    assert len(json.loads((out / "results.json").read_text())) == 2
+    assert "Median peak force" in (out / "report.md").read_text()
+
+    assert main(["train", "--env", ENV_ID, "-conf", str(zoo), "--pretrained", str(run / "act"),
+                 "-f", str(tmp_path / "logs"), "--eval-freq", "0", "--no-progress"]) == 0
+    assert (tmp_path / "logs" / "pac_ppo" / f"{ENV_ID}_s0" / "final_model.zip").exists()
+
+
+def test_eval_rejects_a_policy_that_does_not_exist(tmp_path):
+    with pytest.raises(FileNotFoundError, match="no policy"):
+        main(["eval", "--env", ENV_ID, "--policy", str(tmp_path / "missing"), "--episodes", "1"])
