@@ -8,7 +8,7 @@ setup:
 	@bash scripts/setup.sh
 
 demo: setup
-	$(PY) -m pacact_sb3.cli collect --env MetalTouch-Contour-v0 --episodes 5 --root $(DEMO_DIR)/dataset --overwrite
+	$(PY) -m pacact_sb3.cli demo --out $(DEMO_DIR)
 
 test: setup
 	$(PY) -m ruff check .

@@ -53,7 +53,8 @@ def test_repo_configs_parse_for_every_env():
     for name in ("pac_ppo.yml", "pac_ppo_cpu.yml"):
         for env_id in ("MetalTouch-Contour-v0", "MetalTouch-Diamond-v0", "MetalTouch-Cross-v0"):
             run = build_run(REPO_CONFIGS / name, env_id, algo_cls=PACPPO)
-            assert run.wrapper_specs == [("pacact_sb3.ChunkStepWrapper", {"chunk_size": 8})]
+            chunk = 8 if name == "pac_ppo.yml" else 10  # the cpu preset keeps c = c0 (see the file)
+            assert run.wrapper_specs == [("pacact_sb3.ChunkStepWrapper", {"chunk_size": chunk})]
             assert run.algo_kwargs["beta1"] == 3.0 and run.algo_kwargs["beta2"] == 2.0
             assert run.policy_kwargs["log_std_init"] == -5.5
     paper = build_run(REPO_CONFIGS / "pac_ppo.yml", ENV_ID, algo_cls=PACPPO)

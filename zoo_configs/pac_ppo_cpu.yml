@@ -5,7 +5,7 @@
 
 MetalTouch-Contour-v0: &metal_touch
   n_envs: 4                       # paper 16: 2 cores
-  n_timesteps: !!float 3e3        # 3e3 chunks x 8 = 2.4e4 control steps (paper ~3.2e5): a 2-core budget
+  n_timesteps: !!float 2e4        # 2e4 chunks x 10 = 2e5 control steps (paper ~3.2e5): ~25 min on 2 cores
   policy: 'ACTPolicy'
   n_steps: 64                     # one 512-step episode per env per rollout, as in the paper preset
   batch_size: 32                  # paper
@@ -14,12 +14,13 @@ MetalTouch-Contour-v0: &metal_touch
   gae_lambda: 0.95                # paper
   clip_range: 0.2                 # paper
   ent_coef: 0.001                 # paper
-  learning_rate: lin_1e-5         # paper 1e-6 constant: 10x and linearly decayed for the short budget
+  learning_rate: !!float 1e-6     # paper (critic 10x: policy_kwargs critic_lr_scale)
   beta1: 3.0                      # paper
   beta2: 2.0                      # paper
   env_wrapper:
     - pacact_sb3.ChunkStepWrapper:
-        chunk_size: 8             # paper
+        chunk_size: 10            # paper 8; the cpu BC policy lost 14-25 points of success executing 8 of its
+                                  # c0 = 10 actions (measured), so the cpu run keeps c = c0 = 10
   env_kwargs:
     cameras: []                   # state-only variant (the cpu pretrain preset)
     environment_state: true
