@@ -93,3 +93,24 @@ def test_pretrain_eval_train_subcommands(demo_run, tmp_path):
 def test_eval_rejects_a_policy_that_does_not_exist(tmp_path):
     with pytest.raises(FileNotFoundError, match="no policy"):
         main(["eval", "--env", ENV_ID, "--policy", str(tmp_path / "missing"), "--episodes", "1"])
+
+
+def test_eval_refuses_a_checkpoint_that_does_not_fit_the_env(tmp_path):
+    from tiny_act import make_tiny_checkpoint
+
+    wide = make_tiny_checkpoint(tmp_path / "wide", cameras=(), environment_state=True, action_dim=7)
+    with pytest.raises(ValueError, match=r"'action': the policy expects shape \(7,\), the env gives \(6,\)"):
+        main(["eval", "--env", ENV_ID, "--policy", str(wide), "--episodes", "1", "--out", str(tmp_path / "e")])
+
+
+def test_eval_writes_videos(demo_run, tmp_path):
+    root, _, _, _ = demo_run
+    out = tmp_path / "eval"
+    assert main(["eval", "--env", ENV_ID, "--policy", str(root / "run" / "act"), "--episodes", "1", "--seeds", "3",
+                 "--max-steps", "12", "--videos", "1", "--out", str(out)]) == 0
+    videos = list(out.glob("*.mp4"))
+    assert len(videos) == 1 and videos[0].stat().st_size > 1000
+    import av
+
+    with av.open(str(videos[0])) as container:
+        assert sum(1 for _ in container.decode(video=0)) == 12  # one frame per control step
