@@ -130,7 +130,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     pre.add_argument("--dataset", required=True, help="LeRobotDataset folder written by `pacact collect`")
     pre.add_argument("--out", required=True, help="checkpoint folder to write (LeRobot format)")
-    pre.add_argument("--preset", default="cpu", help="paper | cpu | tiny")
+    pre.add_argument("--preset", default="cpu", help="paper | cpu | square_cpu | tiny")
     pre.add_argument("--repo-id", default=None, help="the dataset's repo_id (default: read from the folder)")
     pre.add_argument("--steps", type=int, default=None, help="override the preset's training steps")
     pre.add_argument("--resume", action="store_true", help="continue an interrupted run from its last checkpoint")
@@ -156,7 +156,8 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--compare", nargs="+", default=None, help="several policies, side by side")
     ev.add_argument("--episodes", type=int, default=50, help="episodes per seed")
     ev.add_argument("--seeds", type=int, nargs="+", default=[22, 32, 42])
-    ev.add_argument("--max-steps", type=int, default=600, help="evaluation limit (paper: 600)")
+    ev.add_argument("--max-steps", type=int, default=None,
+                    help="evaluation limit (default: Metal Touch 600 as the paper, else the env's horizon: Square 500)")
     ev.add_argument("--videos", type=int, default=0, help="write MP4s of the first N episodes")
     ev.add_argument("--out", default="runs/eval", help="folder for results.json, report.md, plots")
     ev.add_argument("--device", default="cpu")

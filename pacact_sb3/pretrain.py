@@ -184,6 +184,26 @@ PRESETS: dict[str, PretrainPreset] = {
         log_freq=10,
         save_freq=100,
     ),
+    # Square Assembly on 2 CPU cores (robosuite's delta actions at 20 Hz): the cpu preset with K=20 (c0=10 kept).
+    # K=100 (5 s of deltas) did not fit: 1000 steps on 50 demonstrations gave 0/50 successes (300: 0/50), K=20
+    # 8/50 at 1000 steps, 13/50 and 5/50 in two 2000-step runs (~4 min on 2 cores). Record without cameras,
+    # with the nut pose (record_dataset(..., cameras=(), environment_state=True)).
+    "square_cpu": PretrainPreset(
+        name="square_cpu",
+        images=False,
+        environment_state=True,
+        steps=2_000,
+        episodes=50,
+        batch_size=32,
+        lr=1e-4,
+        lr_backbone=1e-4,
+        chunk_size=20,
+        dim_feedforward=1024,
+        use_vae=False,
+        cache_items=True,
+        log_freq=10,
+        save_freq=500,
+    ),
     # Tests: a few steps of a tiny transformer (the ResNet-18 backbone is the smallest ACT accepts).
     "tiny": PretrainPreset(
         name="tiny",
@@ -247,7 +267,7 @@ def pretrain(
 
     :param dataset_root: LeRobotDataset folder (v3, e.g. from ``pacact collect``); read offline.
     :param out_dir: checkpoint directory to create (``config.json``, ``model.safetensors``, processors).
-    :param preset: ``"paper"``, ``"cpu"``, ``"tiny"`` or a :class:`PretrainPreset`.
+    :param preset: ``"paper"``, ``"cpu"``, ``"square_cpu"``, ``"tiny"`` or a :class:`PretrainPreset`.
     :param repo_id: LeRobot repo id of the dataset (only a label offline; default ``local/<folder name>``).
     :param steps: total optimizer steps (default: the preset's); with ``resume`` the count continues.
     :param resume: continue from the newest training checkpoint of this ``out_dir``, with the policy,

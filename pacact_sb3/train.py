@@ -45,7 +45,7 @@ class ForceEvalCallback(BaseCallback):
     """
 
     def __init__(self, env_id: str, eval_freq: int, n_episodes: int, env_kwargs: dict, save_path: Path,
-                 max_steps: int, seed: int = 1000) -> None:
+                 max_steps: int | None, seed: int = 1000) -> None:
         super().__init__()
         self.env_id, self.eval_freq, self.n_episodes = env_id, eval_freq, n_episodes
         self.env_kwargs, self.save_path, self.max_steps, self.seed = env_kwargs, save_path, max_steps, seed
@@ -66,7 +66,7 @@ class ForceEvalCallback(BaseCallback):
         result = evaluate(SB3Runner(self.model, name="eval"), self.env_id, seeds=[self.seed],
                           episodes=self.n_episodes, max_steps=self.max_steps, env_kwargs=self.env_kwargs,
                           progress=False)
-        metrics = {**task_metrics(result.episodes, self.max_steps),
+        metrics = {**task_metrics(result.episodes, result.max_steps),
                    **force_safety_stats([e.forces for e in result.episodes], [e.success for e in result.episodes])}
         for key, value in metrics.items():
             self.logger.record(f"eval/{key}", value)
@@ -101,7 +101,7 @@ def train(
     save_freq: int = 1000,
     eval_freq: int = 2000,
     eval_episodes: int = 10,
-    eval_max_steps: int = 600,
+    eval_max_steps: int | None = None,
     device: str = "cpu",
     progress_bar: bool = True,
     verbose: int = 1,
@@ -114,6 +114,7 @@ def train(
     :param n_timesteps: override of the section's ``n_timesteps`` (chunk steps).
     :param save_freq: chunk steps (summed over envs) between checkpoints; 0 disables.
     :param eval_freq: chunk steps (summed over envs) between evaluations; 0 disables.
+    :param eval_max_steps: step limit of those evaluations (default: Metal Touch 600, else the env's horizon).
     """
     if algo not in ALGOS:
         raise ValueError(f"unknown algo {algo!r}; available: {sorted(ALGOS)}")

@@ -1,4 +1,5 @@
-"""SquareAssembly-v0: env API, seeding, the scripted expert and a LeRobotDataset round trip (offline, small)."""
+"""SquareAssembly-v0: env API, seeding, the scripted expert, a LeRobotDataset round trip, zoo sections and a tiny
+PAC-ACT learn() (offline, small)."""
 
 from __future__ import annotations
 
@@ -219,3 +220,52 @@ def test_record_bad_camera(tmp_path):
     with pytest.raises(ValueError, match="agentview"):
         record_dataset(ENV_ID, 1, tmp_path / "ds", cameras=("front",))
     assert not (tmp_path / "ds").exists()
+
+
+def test_zoo_square_sections_parse():
+    from pathlib import Path
+
+    from pacact_sb3 import PACPPO, ChunkStepWrapper
+    from pacact_sb3.evaluation.rollout import default_max_steps
+    from pacact_sb3.zoo import build_run
+
+    configs = Path(__file__).resolve().parents[1] / "zoo_configs"
+    paper = build_run(configs / "pac_ppo.yml", ENV_ID, algo_cls=PACPPO)
+    assert paper.n_envs == 16 and paper.env_kwargs == {"cameras": ["agentview", "eye_in_hand"], "image_size": 84}
+    assert paper.wrapper_specs == [("pacact_sb3.ChunkStepWrapper", {"chunk_size": 8})]
+    assert paper.algo_kwargs["learning_rate"](1.0) == pytest.approx(1e-6) and paper.algo_kwargs["n_epochs"] == 8
+    cpu = build_run(configs / "pac_ppo_cpu.yml", ENV_ID, algo_cls=PACPPO)
+    assert cpu.env_kwargs == {"cameras": [], "environment_state": True} and cpu.n_envs < 16
+    for run in (paper, cpu):
+        assert run.policy_kwargs["log_std_init"] == -3.0  # paper: delta actions
+        assert run.algo_kwargs["beta1"] == 3.0 and run.algo_kwargs["beta2"] == 2.0
+    env = cpu.env_wrapper(gym.make(ENV_ID, **cpu.env_kwargs))
+    assert isinstance(env, ChunkStepWrapper) and env.action_space.shape == (7 * env.chunk_size,)
+    env.close()
+    assert default_max_steps(ENV_ID) == 500 and default_max_steps("MetalTouch-Contour-v0") == 600
+
+
+def test_tiny_learn(tmp_path):
+    import torch
+    from stable_baselines3.common.env_util import make_vec_env
+    from tiny_act import make_tiny_checkpoint
+
+    from pacact_sb3 import PACPPO, ChunkStepWrapper
+    from pacact_sb3.evaluation.rollout import evaluate
+    from pacact_sb3.evaluation.runners import SB3Runner
+
+    torch.set_num_threads(1)
+    ckpt = make_tiny_checkpoint(tmp_path / "act", cameras=(), environment_state=True, state_dim=9, env_dim=7,
+                                action_dim=7)
+    venv = make_vec_env(ENV_ID, n_envs=2, seed=0, env_kwargs={"cameras": (), "environment_state": True},
+                        wrapper_class=ChunkStepWrapper, wrapper_kwargs={"chunk_size": 8})
+    model = PACPPO("ACTPolicy", venv, n_steps=8, batch_size=16, n_epochs=1, seed=0,
+                   policy_kwargs={"pretrained_path": str(ckpt), "log_std_init": -3.0})
+    assert model.policy.log_std.detach().eq(-3.0).all() and model.action_space.shape == (56,)
+    before = model.policy.actor.act.action_head.weight.detach().clone()
+    model.learn(total_timesteps=16)  # 16 chunks x 8 = 128 control steps
+    assert model.num_timesteps == 16
+    assert not torch.equal(before, model.policy.actor.act.action_head.weight)
+    result = evaluate(SB3Runner(model), ENV_ID, seeds=[0], episodes=1, progress=False)
+    assert result.max_steps == 500 and result.episodes[0].steps <= 500  # Square's horizon, not Metal Touch's 600
+    venv.close()

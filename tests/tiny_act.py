@@ -12,16 +12,18 @@ CAMERAS = ("front",)
 
 
 def tiny_act_config(cameras=CAMERAS, image_size: int = IMAGE_SIZE, environment_state: bool = False,
-                    chunk_size: int = 10, action_dim: int = 6, use_vae: bool = True):
-    """A tiny ACTConfig whose features match MetalTouch made with the same cameras / sizes."""
+                    chunk_size: int = 10, action_dim: int = 6, use_vae: bool = True, state_dim: int = 6,
+                    env_dim: int = 3):
+    """A tiny ACTConfig whose features match MetalTouch made with the same cameras / sizes (other envs: set
+    ``state_dim``, ``env_dim``, ``action_dim``, e.g. 9, 7, 7 for SquareAssembly)."""
     from lerobot.configs.types import FeatureType, PolicyFeature
     from lerobot.policies.act.configuration_act import ACTConfig
 
-    inputs = {"observation.state": PolicyFeature(type=FeatureType.STATE, shape=(6,))}
+    inputs = {"observation.state": PolicyFeature(type=FeatureType.STATE, shape=(state_dim,))}
     for cam in cameras:
         inputs[f"observation.images.{cam}"] = PolicyFeature(type=FeatureType.VISUAL, shape=(3, image_size, image_size))
     if environment_state:
-        inputs["observation.environment_state"] = PolicyFeature(type=FeatureType.ENV, shape=(3,))
+        inputs["observation.environment_state"] = PolicyFeature(type=FeatureType.ENV, shape=(env_dim,))
     outputs = {"action": PolicyFeature(type=FeatureType.ACTION, shape=(action_dim,))}
     return ACTConfig(
         input_features=inputs, output_features=outputs, device="cpu", chunk_size=chunk_size,
@@ -40,7 +42,9 @@ def synthetic_stats(config) -> dict[str, dict[str, torch.Tensor]]:
             stats[key] = {"mean": torch.tensor([0.485, 0.456, 0.406]).view(3, 1, 1),
                           "std": torch.tensor([0.229, 0.224, 0.225]).view(3, 1, 1)}
         elif key == "observation.environment_state":
-            stats[key] = {"mean": torch.tensor([0.5, 0.0, 0.1]), "std": torch.full((3,), 0.05)}
+            d = feature.shape[0]
+            mean = torch.tensor([0.5, 0.0, 0.1]) if d == 3 else torch.zeros(d)
+            stats[key] = {"mean": mean, "std": torch.full((d,), 0.05 if d == 3 else 0.5)}
         else:
             d = feature.shape[0]
             mean = home[:d] if d <= 6 else torch.zeros(d)

@@ -41,3 +41,28 @@ MetalTouch-Cross-v0:
     cameras: [front, wrist]
     image_size: 512
     visual_meshes: true
+
+# robomimic Square Assembly (robosuite NutAssemblySquare, Panda, OSC_POSE delta actions at 20 Hz, 500-step
+# horizon). Paper PPO values as above; what Square changes is noted.
+SquareAssembly-v0:
+  n_envs: 16                      # paper
+  n_timesteps: !!float 4e4        # 3.2e5 control steps, Metal Touch's budget (the paper gives none for Square)
+  policy: 'ACTPolicy'
+  n_steps: 64                     # 64 chunks = 512 control steps: one 500-step episode per env (not in the paper)
+  batch_size: 32                  # paper
+  n_epochs: 8                     # paper
+  gamma: 0.99                     # paper
+  gae_lambda: 0.95                # paper
+  clip_range: 0.2                 # paper
+  ent_coef: 0.001                 # paper
+  vf_coef: 0.5                    # SB3 default
+  learning_rate: !!float 1e-6     # paper: actor lr 1e-6
+  beta1: 3.0                      # paper
+  beta2: 2.0                      # paper
+  env_wrapper:
+    - pacact_sb3.ChunkStepWrapper:
+        chunk_size: 8             # paper: c = 8
+  env_kwargs:                     # robosuite's sparse success reward (its staged dense reward pays for hovering)
+    cameras: [agentview, eye_in_hand]  # robomimic's two cameras ...
+    image_size: 84                # ... at 84 x 84
+  policy_kwargs: "dict(log_std_init=-3.0, critic_lr_scale=10.0, value_hidden=(256, 256))"  # paper: log sigma -3.0 for delta actions

@@ -37,3 +37,28 @@ MetalTouch-Cross-v0:
   env_kwargs:
     cameras: []
     environment_state: true
+
+# Square Assembly (robosuite NutAssemblySquare, OSC delta actions at 20 Hz, 500-step horizon), state-only:
+# pairs with `pacact pretrain --preset square_cpu` on a dataset recorded with cameras=() and the nut pose.
+SquareAssembly-v0:
+  n_envs: 4                       # paper 16: 2 cores
+  n_timesteps: !!float 1e4        # 1e4 chunks x 8 = 8e4 control steps (paper budget ~3.2e5): ~12 min on 2 cores
+  policy: 'ACTPolicy'
+  n_steps: 64                     # 64 chunks: ~one 500-step episode per env per rollout
+  batch_size: 32                  # paper
+  n_epochs: 4                     # paper 8: the update dominates on CPU
+  gamma: 0.99                     # paper
+  gae_lambda: 0.95                # paper
+  clip_range: 0.2                 # paper
+  ent_coef: 0.001                 # paper
+  learning_rate: !!float 1e-6     # paper (critic 10x: policy_kwargs critic_lr_scale)
+  beta1: 3.0                      # paper
+  beta2: 2.0                      # paper
+  env_wrapper:
+    - pacact_sb3.ChunkStepWrapper:
+        chunk_size: 8             # paper; unlike Metal Touch, executing 8 of the square_cpu policy's c0 = 10
+                                  # cost nothing (untrained model, deterministic: 11/50 vs BC 5/50, measured)
+  env_kwargs:                     # robosuite's sparse success reward (its staged dense reward pays for hovering)
+    cameras: []                   # state-only variant: eef pose + gripper, and the nut's pose
+    environment_state: true
+  policy_kwargs: "dict(log_std_init=-3.0, critic_lr_scale=10.0)"  # paper: log sigma -3.0 for delta actions

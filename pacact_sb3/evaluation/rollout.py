@@ -19,7 +19,17 @@ from tqdm import tqdm
 
 from .metrics import EpisodeRecord, force_safety_stats, latency_stats, task_metrics
 
-EVAL_MAX_STEPS = 600  # paper: evaluation limit 600 steps (60 s), early termination on success
+EVAL_MAX_STEPS = 600  # paper: Metal Touch's evaluation limit 600 steps (60 s), early termination on success
+
+
+def default_max_steps(env_id: str) -> int:
+    """Evaluation limit of ``env_id``: Metal Touch's 600 (longer than its 512-step training episodes), else the
+    env's registered ``max_episode_steps`` (SquareAssembly-v0: 500, robomimic's horizon)."""
+    from pacact_envs import METAL_TOUCH_IDS
+
+    if env_id in METAL_TOUCH_IDS:
+        return EVAL_MAX_STEPS
+    return gym.spec(env_id).max_episode_steps or EVAL_MAX_STEPS
 
 
 class PolicyRunner(Protocol):
@@ -89,7 +99,7 @@ def evaluate(
     env_id: str,
     seeds: list[int],
     episodes: int,
-    max_steps: int = EVAL_MAX_STEPS,
+    max_steps: int | None = None,
     env_kwargs: dict | None = None,
     video_dir: str | Path | None = None,
     video_episodes: int = 0,
@@ -97,8 +107,10 @@ def evaluate(
 ) -> EvaluationResult:
     """Roll out ``runner`` deterministically on ``episodes`` episodes for each seed in ``seeds``.
 
+    :param max_steps: step limit of an episode (default: :func:`default_max_steps`).
     :param video_dir: where to write MP4s of the first ``video_episodes`` episodes (front camera).
     """
+    max_steps = default_max_steps(env_id) if max_steps is None else int(max_steps)
     kwargs = {**runner.env_kwargs(), **(env_kwargs or {})}
     if video_episodes:
         kwargs["render_mode"] = "rgb_array"
