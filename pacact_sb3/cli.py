@@ -39,7 +39,6 @@ def _pretrain(args: argparse.Namespace) -> int:
         seed=args.seed,
         device=args.device,
         log_dir=args.log_dir,
-        env_id=args.env,
         overwrite=args.overwrite,
     )
     print(f"checkpoint written to {out}")
@@ -137,7 +136,6 @@ def build_parser() -> argparse.ArgumentParser:
     pre.add_argument("--seed", type=int, default=0)
     pre.add_argument("--device", default="cpu")
     pre.add_argument("--log-dir", default=None, help="tensorboard folder (default: <out>.training/logs)")
-    pre.add_argument("--env", default=None, help="check first that the dataset fits this gymnasium id")
     pre.add_argument("--overwrite", action="store_true", help="replace an existing --out checkpoint")
     pre.set_defaults(func=_pretrain)
 

@@ -42,7 +42,7 @@ MetalTouch-Cross-v0:
 # pairs with `pacact pretrain --preset square_cpu` on a dataset recorded with cameras=() and the nut pose.
 SquareAssembly-v0:
   n_envs: 4                       # paper 16: 2 cores
-  n_timesteps: !!float 1e4        # 1e4 chunks x 8 = 8e4 control steps (paper budget ~3.2e5): ~12 min on 2 cores
+  n_timesteps: !!float 1e4        # 1e4 chunks x 8 = 8e4 control steps (paper budget ~3.2e5): ~15 min on 2 cores
   policy: 'ACTPolicy'
   n_steps: 64                     # 64 chunks: ~one 500-step episode per env per rollout
   batch_size: 32                  # paper
