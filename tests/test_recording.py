@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import shutil
-import socket
 from pathlib import Path
 
 import numpy as np
@@ -14,26 +13,6 @@ from pacact_envs.recording import RecordingSummary, record_dataset  # sets MUJOC
 ENV_ID = "MetalTouch-Contour-v0"
 REPO_ID = "test/metal-touch-contour"
 IMAGE_SIZE = 32
-
-
-def _offline(mp: pytest.MonkeyPatch) -> None:
-    """Make any attempt to reach the network fail loudly (and tell huggingface_hub it is offline)."""
-    mp.setenv("HF_HUB_OFFLINE", "1")
-    connect = socket.socket.connect
-
-    def guarded_connect(self, address):
-        if self.family in (socket.AF_INET, socket.AF_INET6):
-            raise AssertionError(f"network access attempted: {address}")
-        return connect(self, address)
-
-    mp.setattr(socket.socket, "connect", guarded_connect)
-
-
-@pytest.fixture(scope="module")
-def offline():
-    with pytest.MonkeyPatch.context() as mp:
-        _offline(mp)
-        yield
 
 
 @pytest.fixture(scope="module")
