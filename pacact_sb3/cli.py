@@ -21,6 +21,7 @@ def _collect(args: argparse.Namespace) -> int:
         image_size=args.image_size,
         environment_state=args.environment_state,
         overwrite=args.overwrite,
+        cameras=args.cameras,
     )
     print(summary)
     return 0
@@ -108,7 +109,12 @@ def build_parser() -> argparse.ArgumentParser:
         "collect",
         help="record scripted-expert demonstrations as a LeRobotDataset (v3)",
         formatter_class=argparse.RawDescriptionHelpFormatter,
-        epilog="example:\n  pacact collect --env MetalTouch-Contour-v0 --episodes 50 --root runs/contour/dataset",
+        epilog=(
+            "examples:\n"
+            "  pacact collect --env MetalTouch-Contour-v0 --episodes 50 --root runs/contour/dataset\n"
+            "  pacact collect --env SquareAssembly-v0 --episodes 50 --root runs/square/dataset \\\n"
+            "      --cameras --environment-state      # state-only (the square_cpu preset's inputs)"
+        ),
     )
     collect.add_argument("--env", required=True, help="gymnasium id, e.g. MetalTouch-Contour-v0")
     collect.add_argument("--episodes", type=int, required=True, help="successful episodes to keep")
@@ -117,7 +123,12 @@ def build_parser() -> argparse.ArgumentParser:
     collect.add_argument("--seed", type=int, default=0, help="first reset seed; episode i uses seed + i")
     collect.add_argument("--variability", type=float, default=1.0, help="expert variability (0 = nominal)")
     collect.add_argument("--image-size", type=int, default=96, help="camera resolution (paper: 512)")
-    collect.add_argument("--environment-state", action="store_true", help="also record the part's position")
+    collect.add_argument("--environment-state", action="store_true",
+                         help="also record observation.environment_state (Metal Touch: the part's position; "
+                              "Square Assembly: the nut's pose)")
+    collect.add_argument("--cameras", nargs="*", default=None, metavar="NAME",
+                         help="cameras to record (default: all of the env's; Metal Touch front wrist, Square "
+                              "Assembly agentview eye_in_hand); the flag with no name records none (state-only)")
     collect.add_argument("--overwrite", action="store_true", help="replace an existing dataset at --root")
     collect.set_defaults(func=_collect)
 

@@ -64,3 +64,18 @@ def test_bad_input():
         force_safety_stats([])
     with pytest.raises(ValueError, match="outcomes"):
         force_safety_stats([np.zeros(3)], successes=[True, False])
+
+
+@pytest.mark.parametrize(("env_id", "labels", "threshold_note"), [
+    ("MetalTouch-Contour-v0", ("Success (4 regions)", "Touched regions (/4)"), False),
+    ("SquareAssembly-v0", ("Success (nut on the peg)", "Progress stages reached (/4)"), True),
+])
+def test_report_labels_follow_the_env(env_id, labels, threshold_note):
+    from pacact_sb3.evaluation.report import markdown_tables
+    from pacact_sb3.evaluation.rollout import EvaluationResult
+
+    episodes = [EpisodeRecord(seed=0, success=True, steps=50, regions_touched=4, forces=np.array([1.0, 70.0]))]
+    result = EvaluationResult("p", env_id, episodes, [0.01], peak_rss_mb=1.0, peak_cuda_mb=None, max_steps=500)
+    text = markdown_tables([result])
+    assert all(f"| {label} | " in text for label in labels)
+    assert ("Metal Touch's 60 N safety threshold" in text) == threshold_note

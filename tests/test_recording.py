@@ -189,3 +189,20 @@ def test_failed_attempts_are_discarded(tmp_path, offline):
     lengths = [int(ep["length"]) for ep in ds.meta.episodes]
     assert sum(lengths) == summary.frames and max(lengths) <= 65
     assert {int(i) for i in ds.hf_dataset["episode_index"]} == {0, 1}
+
+
+def test_cli_collect_camera_choice(tmp_path, offline):
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    from pacact_sb3.cli import main
+
+    wrist, state = tmp_path / "wrist", tmp_path / "state"
+    base = ["collect", "--env", ENV_ID, "--episodes", "1", "--image-size", "16", "--repo-id", REPO_ID]
+    assert main([*base, "--root", str(wrist), "--cameras", "wrist"]) == 0
+    assert LeRobotDataset(REPO_ID, root=wrist).meta.video_keys == ["observation.images.wrist"]
+    assert main([*base, "--root", str(state), "--cameras", "--environment-state"]) == 0  # no name: state-only
+    ds = LeRobotDataset(REPO_ID, root=state)
+    assert ds.meta.video_keys == [] and "observation.environment_state" in ds.features
+    with pytest.raises(ValueError, match="unknown camera"):
+        main([*base, "--root", str(tmp_path / "bad"), "--cameras", "agentview"])
+    assert not (tmp_path / "bad").exists()

@@ -197,6 +197,19 @@ def test_dataset_round_trip(tmp_path, offline):
     assert np.all(np.abs(actions) <= 1) and actions[:, 6].min() < 0 < actions[:, 6].max()  # gripper opened/closed
 
 
+def test_cli_collect_state_only(tmp_path, offline):
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    from pacact_sb3.cli import main
+
+    root = tmp_path / "square"
+    argv = ["collect", "--env", ENV_ID, "--episodes", "1", "--root", str(root), "--repo-id", "test/square"]
+    assert main([*argv, "--cameras", "--environment-state"]) == 0
+    ds = LeRobotDataset("test/square", root=root)
+    assert ds.meta.video_keys == [] and ds.fps == 20
+    assert tuple(ds[0]["observation.environment_state"].shape) == (7,)
+
+
 def test_record_bad_camera(tmp_path):
     from pacact_envs.recording import record_dataset
 

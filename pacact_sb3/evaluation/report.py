@@ -17,17 +17,29 @@ def _table(header: list[str], rows: list[list[str]]) -> str:
     return "\n".join(lines)
 
 
+def progress_labels(env_id: str) -> tuple[str, str]:
+    """Row labels of success and progress: Metal Touch counts rubber regions, Square Assembly the 4 progress
+    stages behind its ``n_regions_touched`` (grasped, lifted, aligned over the peg, inserted)."""
+    if env_id.startswith("SquareAssembly"):
+        return "Success (nut on the peg)", "Progress stages reached (/4)"
+    return "Success (4 regions)", "Touched regions (/4)"
+
+
 def markdown_tables(results: list[EvaluationResult]) -> str:
     """The paper's before/after, force-safety and inference-efficiency tables, one column per policy."""
     summaries = [r.summary() for r in results]
     names = [s["policy"] for s in summaries]
+    env_id = results[0].env_id
+    success_label, progress_label = progress_labels(env_id)
+    # The 60 N threshold is Metal Touch's (paper); elsewhere it is applied as is and the header says so.
+    threshold_note = "" if env_id.startswith("MetalTouch") else ", Metal Touch's 60 N safety threshold"
 
     def row(label: str, fmt) -> list[str]:
         return [label] + [fmt(s) for s in summaries]
 
     task = _table(["Metric", *names], [
-        row("Success (4 regions)", lambda s: f"{s['success_rate']:.1%}"),
-        row("Touched regions (/4)", lambda s: f"{s['regions_touched']:.2f}"),
+        row(success_label, lambda s: f"{s['success_rate']:.1%}"),
+        row(progress_label, lambda s: f"{s['regions_touched']:.2f}"),
         row("Completion steps", lambda s: f"{s['completion_steps']:.1f}"),
         row("Episode duration", lambda s: f"{s['episode_duration_s']:.1f}s"),
         row("Force-safe success (max f < 60 N)", lambda s: f"{s['force_safe_success_rate']:.1%}"),
@@ -48,8 +60,9 @@ def markdown_tables(results: list[EvaluationResult]) -> str:
     ])
     n = summaries[0]["episodes"]
     return (
-        f"## Task completion ({results[0].env_id}, {n} deterministic episodes, limit {results[0].max_steps} steps)\n\n"
-        f"{task}\n\n## Force safety ({n} episodes, first {FORCE_PROTOCOL_STEPS} steps each)\n\n{force}\n\n"
+        f"## Task completion ({env_id}, {n} deterministic episodes, limit {results[0].max_steps} steps)\n\n"
+        f"{task}\n\n## Force safety ({n} episodes, first {FORCE_PROTOCOL_STEPS} steps each{threshold_note})\n\n"
+        f"{force}\n\n"
         f"## Online inference (per decision)\n\n{latency}\n"
     )
 
