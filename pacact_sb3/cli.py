@@ -96,7 +96,8 @@ def _demo(args: argparse.Namespace) -> int:
     from .demo import run_demo
 
     config = DemoConfig(demonstrations=args.demonstrations, pretrain_steps=args.pretrain_steps,
-                        pacact_timesteps=args.timesteps, eval_episodes=args.episodes)
+                        pacact_timesteps=args.timesteps, eval_episodes=args.episodes,
+                        eval_seeds=tuple(args.seeds))
     run_demo(args.out, config)
     return 0
 
@@ -229,7 +230,8 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--pretrain-steps", type=int, default=defaults.pretrain_steps, help="default: the cpu preset's")
     demo.add_argument("--timesteps", type=int, default=defaults.pacact_timesteps,
                       help="PAC-ACT chunk steps (default: zoo_configs/pac_ppo_cpu.yml's n_timesteps)")
-    demo.add_argument("--episodes", type=int, default=defaults.eval_episodes, help="evaluation episodes")
+    demo.add_argument("--episodes", type=int, default=defaults.eval_episodes, help="evaluation episodes per seed")
+    demo.add_argument("--seeds", type=int, nargs="+", default=list(defaults.eval_seeds), help="evaluation seeds")
     demo.set_defaults(func=_demo)
     return parser
 

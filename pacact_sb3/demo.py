@@ -39,8 +39,8 @@ class DemoConfig:
     pretrain_preset: str | PretrainPreset = "cpu"
     pretrain_steps: int | None = None  # None: the preset's
     pacact_timesteps: int | None = None  # chunk steps; None: the zoo cpu section's n_timesteps
-    eval_episodes: int = 50
-    eval_seed: int = 42  # the same 50 deterministic episodes for BC and PAC-ACT
+    eval_episodes: int = 50  # per evaluation seed
+    eval_seeds: tuple[int, ...] = (22, 32, 42)  # paper's seeds: the same 3 x 50 deterministic episodes for both
     seed: int = 0
 
 
@@ -81,7 +81,7 @@ def run_demo(out: str | Path = "runs/demo", config: DemoConfig | None = None, zo
         log_dir=out / "act_tb"))
 
     def evaluate_to(runner, path: Path) -> None:
-        result = evaluate(runner, cfg.env_id, seeds=[cfg.eval_seed], episodes=cfg.eval_episodes, progress=progress)
+        result = evaluate(runner, cfg.env_id, seeds=list(cfg.eval_seeds), episodes=cfg.eval_episodes, progress=progress)
         path.write_text(json.dumps(result.to_dict()))
 
     stage("evaluate BC", (out / "eval_bc.json").exists(),
@@ -101,8 +101,9 @@ def run_demo(out: str | Path = "runs/demo", config: DemoConfig | None = None, zo
         f"Set-up: {cfg.env_id}, {demonstrations} scripted-expert demonstrations (variability "
         f"{cfg.expert_variability}), ACT pretrained with the `{preset.name}` preset "
         f"({cfg.pretrain_steps or preset.steps} steps, inputs: joints + part position), PAC-ACT with "
-        f"`{Path(zoo_config).name}`; both evaluated on the same {cfg.eval_episodes} deterministic episodes "
-        f"(reset seeds {cfg.eval_seed}0000-{cfg.eval_seed}{cfg.eval_episodes - 1:04d}), limit 600 steps.\n\n"
+        f"`{Path(zoo_config).name}`; both evaluated on the same {cfg.eval_episodes} deterministic episodes for "
+        f"each of the seeds {list(cfg.eval_seeds)} (reset seeds seed·10⁴ + 0..{cfg.eval_episodes - 1}), "
+        f"limit 600 steps.\n\n"
         f"Stage times this run (s): {json.dumps({k: round(v) for k, v in timings.items()})}"
     )
     report = write_report(results, out / "report", notes=notes)

@@ -39,7 +39,7 @@ def demo_run(tmp_path_factory):
     zoo = root / "tiny_zoo.yml"
     zoo.write_text(TINY_ZOO)
     config = DemoConfig(demonstrations=2, pretrain_preset=replace(get_preset("tiny"), images=False),
-                        eval_episodes=2)
+                        eval_episodes=2, eval_seeds=(42,))
     report = run_demo(root / "run", config, zoo_config=zoo, progress=False)
     return root, report, config, zoo
 
