@@ -16,6 +16,7 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
+from .. import INVALID_ACTION_REASON, UNSTABLE_SIM_REASON
 from .scene import CAMERA_NAMES, JOINT_NAMES, JOINT_RANGE, REGION_NAMES, SceneGeometry, build_spec, region_geom_ids
 from .tasks import get_task
 
@@ -281,7 +282,7 @@ class MetalTouchEnv(gym.Env):
             "invalid_action": invalid,
         }
         if unstable:
-            info["truncation_reason"] = "MuJoCo reported an unstable simulation (bad qpos/qvel/qacc): truncated"
+            info["truncation_reason"] = UNSTABLE_SIM_REASON
         if invalid:
-            info["truncation_reason"] = "action contained NaN or inf; episode truncated without stepping"
+            info["truncation_reason"] = INVALID_ACTION_REASON
         return info

@@ -33,6 +33,7 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
+from .. import INVALID_ACTION_REASON, UNSTABLE_SIM_REASON
 from .. import SQUARE_EPISODE_STEPS as EPISODE_STEPS  # default horizon (the registered max_episode_steps)
 
 # Env camera name -> robosuite camera name.
@@ -400,7 +401,7 @@ class SquareAssemblyEnv(gym.Env):
             "invalid_action": invalid,
         }
         if unstable:
-            info["truncation_reason"] = "MuJoCo reported an unstable simulation (bad qpos/qvel/qacc): truncated"
+            info["truncation_reason"] = UNSTABLE_SIM_REASON
         if invalid:
-            info["truncation_reason"] = "action contained NaN or inf; episode truncated without stepping"
+            info["truncation_reason"] = INVALID_ACTION_REASON
         return info
