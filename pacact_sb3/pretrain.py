@@ -166,15 +166,15 @@ PRESETS: dict[str, PretrainPreset] = {
         save_freq=20_000,
     ),
     # 2 CPU cores: no cameras (joints + the part's position, which ACT accepts instead of images), FFN 1024,
-    # no CVAE (~0.2 s per batch-32 step), K=100 and c0=10 kept. Sized for a BC policy that succeeds sometimes,
-    # as the paper's (60% on Contour): with the part's position known, 20+ demonstrations or 400+ steps on
-    # 10 already give 90-100% success, 10 demonstrations x 300 steps ~50% (about 2 minutes on 2 cores).
+    # no CVAE (~0.2 s per batch-32 step), K=100 and c0=10 kept. Sized for a BC policy that succeeds often but not
+    # always, as the paper's (60% on Contour). Measured at 300 steps (150 deterministic Contour episodes, seeds
+    # 22/32/42): 10 demonstrations 65%, 30 demonstrations 79%; about 90 s of training on 2 cores.
     "cpu": PretrainPreset(
         name="cpu",
         images=False,
         environment_state=True,
         steps=300,
-        episodes=10,
+        episodes=30,
         batch_size=32,
         lr=1e-4,
         lr_backbone=1e-4,
@@ -187,7 +187,7 @@ PRESETS: dict[str, PretrainPreset] = {
     # Square Assembly on 2 CPU cores (robosuite's delta actions at 20 Hz): the cpu preset with K=20 (c0=10 kept).
     # K=100 (5 s of deltas) did not fit: 1000 steps on 50 demonstrations gave 0/50 successes (300: 0/50), K=20
     # 8/50 at 1000 steps, 13/50 and 5/50 in two 2000-step runs (~4 min on 2 cores). Record without cameras,
-    # with the nut pose (record_dataset(..., cameras=(), environment_state=True)).
+    # with the nut pose (pacact collect --env SquareAssembly-v0 ... --cameras --environment-state).
     "square_cpu": PretrainPreset(
         name="square_cpu",
         images=False,
