@@ -34,7 +34,7 @@ class DemoConfig:
     """The demo's embedded defaults (2 CPU cores, about 45 minutes)."""
 
     env_id: str = "MetalTouch-Contour-v0"
-    demonstrations: int | None = None  # None: the pretrain preset's (cpu: 30, so BC is good but not perfect)
+    demonstrations: int | None = None  # None: the pretrain preset's (cpu: 10, so BC is good but not perfect)
     expert_variability: float = 1.0
     pretrain_preset: str | PretrainPreset = "cpu"
     pretrain_steps: int | None = None  # None: the preset's

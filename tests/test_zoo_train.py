@@ -56,7 +56,7 @@ def test_repo_configs_parse_for_every_env():
             chunk = 8 if name == "pac_ppo.yml" else 10  # the cpu preset keeps c = c0 (see the file)
             assert run.wrapper_specs == [("pacact_sb3.ChunkStepWrapper", {"chunk_size": chunk})]
             assert run.algo_kwargs["beta1"] == 3.0 and run.algo_kwargs["beta2"] == 2.0
-            assert run.policy_kwargs["log_std_init"] == (-5.5 if name == "pac_ppo.yml" else -4.5)  # see the cpu file
+            assert run.policy_kwargs["log_std_init"] == -5.5
     paper = build_run(REPO_CONFIGS / "pac_ppo.yml", ENV_ID, algo_cls=PACPPO)
     assert paper.n_envs == 16 and paper.env_kwargs["image_size"] == 512
     assert paper.algo_kwargs["learning_rate"](1.0) == pytest.approx(1e-6)

@@ -1,13 +1,13 @@
 # PAC-ACT hyperparameters, CPU preset (2 cores), in rl-baselines3-zoo's format. Run with:
 #   pacact train --algo pac_ppo --env MetalTouch-Contour-v0 -conf zoo_configs/pac_ppo_cpu.yml --pretrained CKPT -f logs/
 # It pairs with `pacact pretrain --preset cpu` (state-only ACT: joints + the part's position, no cameras).
-# Metal Touch values below were chosen by measurement on `make demo`'s set-up (30 demonstrations, BC 79% on 150
-# deterministic episodes); the paper's log sigma -5.5 / lr 1e-6 left that BC policy unchanged after 8e3 chunks.
-# What differs from the paper (zoo_configs/pac_ppo.yml) and why is noted on each line.
+# What differs from the paper (zoo_configs/pac_ppo.yml) and why is noted on each line. Learning rate and log sigma
+# are the paper's: the larger values tried on 2 cores (README, "Tuning PAC-ACT at CPU scale") raised the noisy
+# rollout success but not the deterministic one, and did so on some seeds only.
 
 MetalTouch-Contour-v0: &metal_touch
   n_envs: 4                       # paper 16: 2 cores
-  n_timesteps: !!float 1e4        # 1e4 chunks x 10 = 1e5 control steps (paper ~3.2e5): ~12 min on 2 cores
+  n_timesteps: !!float 2e4        # 2e4 chunks x 10 = 2e5 control steps (paper ~3.2e5): ~25 min on 2 cores
   policy: 'ACTPolicy'
   n_steps: 64                     # one 512-step episode per env per rollout, as in the paper preset
   batch_size: 32                  # paper
@@ -16,7 +16,7 @@ MetalTouch-Contour-v0: &metal_touch
   gae_lambda: 0.95                # paper
   clip_range: 0.2                 # paper
   ent_coef: 0.001                 # paper
-  learning_rate: !!float 3e-6     # paper 1e-6: with 4 envs for 1e4 chunks, 1e-6 moved the policy too little
+  learning_rate: !!float 1e-6     # paper (critic 10x: policy_kwargs critic_lr_scale)
   beta1: 3.0                      # paper
   beta2: 2.0                      # paper
   env_wrapper:
@@ -26,9 +26,7 @@ MetalTouch-Contour-v0: &metal_touch
   env_kwargs:
     cameras: []                   # state-only variant (the cpu pretrain preset)
     environment_state: true
-  # log sigma: paper -5.5 (sigma 0.004 rad); -4.5 (0.011 rad) explores enough to find the mm-scale corrections
-  # the 30-demonstration BC policy misses at this budget (measured: -5.5 no gain, -5.0 gain on one seed of two)
-  policy_kwargs: "dict(log_std_init=-4.5, critic_lr_scale=10.0)"  # critic lr 10x the actor's: paper
+  policy_kwargs: "dict(log_std_init=-5.5, critic_lr_scale=10.0)"  # paper
 
 MetalTouch-Diamond-v0:
   <<: *metal_touch
