@@ -13,10 +13,6 @@ os.environ.setdefault("EGL_PLATFORM", "surfaceless")
 
 from gymnasium.envs.registration import register, registry  # noqa: E402
 
-# info["truncation_reason"] of both environments
-UNSTABLE_SIM_REASON = "MuJoCo reported an unstable simulation (bad qpos/qvel/qacc): truncated"
-INVALID_ACTION_REASON = "action contained NaN or inf; episode truncated without stepping"
-
 TRAIN_EPISODE_STEPS = 512  # paper: RL training episodes end at 512 steps (~51 s at 10 Hz)
 EVAL_EPISODE_STEPS = 600  # paper: evaluation limit 600 steps (60 s)
 

@@ -31,8 +31,8 @@ def markdown_tables(results: list[EvaluationResult]) -> str:
     names = [s["policy"] for s in summaries]
     env_id = results[0].env_id
     success_label, progress_label = progress_labels(env_id)
-    # The 60 N threshold is Metal Touch's (paper); elsewhere it is applied as is and the header says so.
-    threshold_note = "" if env_id.startswith("MetalTouch") else ", Metal Touch's 60 N safety threshold"
+    # The 60 N threshold is Metal Touch's (paper); Square Assembly applies it as is and the header says so.
+    threshold_note = ", Metal Touch's 60 N safety threshold" if env_id.startswith("SquareAssembly") else ""
 
     def row(label: str, fmt) -> list[str]:
         return [label] + [fmt(s) for s in summaries]

@@ -16,7 +16,7 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
-from .. import INVALID_ACTION_REASON, UNSTABLE_SIM_REASON
+from ..info import step_info
 from .scene import CAMERA_NAMES, JOINT_NAMES, JOINT_RANGE, REGION_NAMES, SceneGeometry, build_spec, region_geom_ids
 from .tasks import get_task
 
@@ -269,20 +269,7 @@ class MetalTouchEnv(gym.Env):
         return self._renderer.render().copy()
 
     def _info(self, force_torque: np.ndarray, terms: dict, unstable: bool, invalid: bool) -> dict[str, Any]:
-        f_total = float(np.linalg.norm(force_torque[:3]))
-        info: dict[str, Any] = {
-            "force_torque": force_torque.astype(np.float32),
-            "f_total": f_total,
-            "force_violation": f_total > FORCE_RANGE[1],
-            "regions_touched": self.touched.copy(),
-            "n_regions_touched": int(self.touched.sum()),
-            "is_success": bool(self.touched.all()),
-            "reward_terms": terms,
-            "sim_unstable": unstable,
-            "invalid_action": invalid,
-        }
-        if unstable:
-            info["truncation_reason"] = UNSTABLE_SIM_REASON
-        if invalid:
-            info["truncation_reason"] = INVALID_ACTION_REASON
+        info = step_info(force_torque, int(self.touched.sum()), bool(self.touched.all()), unstable, invalid)
+        info.update(force_violation=info["f_total"] > FORCE_RANGE[1], regions_touched=self.touched.copy(),
+                    reward_terms=terms)
         return info

@@ -33,8 +33,8 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
-from .. import INVALID_ACTION_REASON, UNSTABLE_SIM_REASON
 from .. import SQUARE_EPISODE_STEPS as EPISODE_STEPS  # default horizon (the registered max_episode_steps)
+from ..info import step_info
 
 # Env camera name -> robosuite camera name.
 CAMERAS = {"agentview": "agentview", "eye_in_hand": "robot0_eye_in_hand"}
@@ -390,18 +390,6 @@ class SquareAssemblyEnv(gym.Env):
 
     def _info(self, unstable: bool, invalid: bool, force_torque: np.ndarray | None = None) -> dict[str, Any]:
         force_torque = self._read_force_torque() if force_torque is None else force_torque
-        success = bool(self.stages[-1])
-        info: dict[str, Any] = {
-            "force_torque": force_torque.astype(np.float32),
-            "f_total": float(np.linalg.norm(force_torque[:3])),
-            "is_success": success,
-            "n_regions_touched": int(self.stages.sum()),
-            "stages_reached": self.stages.copy(),
-            "sim_unstable": unstable,
-            "invalid_action": invalid,
-        }
-        if unstable:
-            info["truncation_reason"] = UNSTABLE_SIM_REASON
-        if invalid:
-            info["truncation_reason"] = INVALID_ACTION_REASON
+        info = step_info(force_torque, int(self.stages.sum()), bool(self.stages[-1]), unstable, invalid)
+        info["stages_reached"] = self.stages.copy()
         return info
