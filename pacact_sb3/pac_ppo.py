@@ -13,6 +13,8 @@ Differences from SB3's PPO, and nothing else:
   rollout, batched across all envs, with the policy mean — unless the wrapper already applies its own.
   The frozen baseline is rebuilt from ``policy.pretrained_path`` on the first ``learn()``, never pickled.
 * Separate learning rates per optimizer group (actor ``learning_rate``, critic × ``critic_lr_scale``).
+* Optional critic warm-up (not in the paper): for the first ``critic_warmup_steps`` chunk steps only the value
+  loss is trained, so the advantages mean something before the pretrained actor moves.
 * Logs: ``rollout/baseline_penalty``, ``rollout/env_reward``, ``rollout/force_*``, ``rollout/success_rate``
   (SB3), ``train/kl``, ``train/kl_penalty``, ``train/log_std`` + PPO's losses and clip fraction.
 """
@@ -105,6 +107,8 @@ class PACPPO(PPO):
     :param beta1: β1, weight of the KL(π_old ‖ π_θ) loss term (paper 3.0).
     :param beta2: β2, weight of the batched baseline penalty (paper 2.0); ignored where the wrapper
         penalises itself.
+    :param critic_warmup_steps: chunk steps (summed over envs) during which the actor and log σ stay frozen
+        and only the critic is trained (0, the paper: none).
     :param kwargs: everything else :class:`stable_baselines3.PPO` takes.
     """
 
@@ -124,9 +128,11 @@ class PACPPO(PPO):
         ent_coef: float = 0.001,
         beta1: float = 3.0,
         beta2: float = 2.0,
+        critic_warmup_steps: int = 0,
         **kwargs: Any,
     ) -> None:
         self.step_gamma, self.beta1, self.beta2 = gamma, beta1, beta2
+        self.critic_warmup_steps = int(critic_warmup_steps)
         self.baseline_actor = None
         super().__init__(policy, env, learning_rate=learning_rate, n_steps=n_steps, batch_size=batch_size,
                          n_epochs=n_epochs, gamma=gamma, gae_lambda=gae_lambda, clip_range=clip_range,
@@ -192,6 +198,7 @@ class PACPPO(PPO):
         if self.clip_range_vf is not None:
             clip_range_vf = self.clip_range_vf(self._current_progress_remaining)  # type: ignore[operator]
 
+        warmup = self.num_timesteps <= self.critic_warmup_steps  # critic warm-up: the actor does not move yet
         entropy_losses, pg_losses, value_losses, clip_fractions, kls = [], [], [], [], []
         continue_training = True
         for epoch in range(self.n_epochs):
@@ -229,6 +236,8 @@ class PACPPO(PPO):
                 kls.append(kl.item())
                 # Eq. (8) / Algorithm 1: L_train: −L_PPO + β1·D̂_KL + c_v·L_value − c_e·H
                 loss = policy_loss + self.beta1 * kl + self.vf_coef * value_loss + self.ent_coef * entropy_loss
+                if warmup:
+                    loss = self.vf_coef * value_loss  # no gradient reaches the actor or log σ
 
                 approx_kl_div = kl.detach().cpu().numpy()  # same k3 quantity SB3 uses for target_kl
                 approx_kl_divs.append(approx_kl_div)
@@ -257,6 +266,7 @@ class PACPPO(PPO):
         self.logger.record("train/clip_fraction", np.mean(clip_fractions))
         self.logger.record("train/loss", loss.item())
         self.logger.record("train/explained_variance", explained_var)
+        self.logger.record("train/critic_warmup", float(warmup))
         if hasattr(self.policy, "log_std"):
             self.logger.record("train/std", th.exp(self.policy.log_std).mean().item())
             self.logger.record("train/log_std", self.policy.log_std.mean().item())

@@ -100,6 +100,19 @@ def test_learn_on_metal_touch_logs(state_ckpt, tmp_path):
     assert list(tmp_path.glob("events.out.tfevents*"))
 
 
+def test_critic_warmup_freezes_actor_then_releases_it(state_ckpt):
+    model = _model(state_ckpt, n_steps=16, batch_size=32, critic_warmup_steps=64)
+    actor_params = lambda: [*model.policy.actor.parameters(), model.policy.log_std]  # noqa: E731
+    actor = [p.detach().clone() for p in actor_params()]
+    critic = [p.detach().clone() for p in model.policy.critic.parameters()]
+    head = model.policy.actor.act.action_head.weight.detach().clone()
+    model.learn(total_timesteps=64)  # two rollouts of 2 envs x 16 chunks, both inside the warm-up
+    assert all(torch.equal(a, p) for a, p in zip(actor, actor_params(), strict=True))
+    assert not all(torch.equal(c, p) for c, p in zip(critic, model.policy.critic.parameters(), strict=True))
+    model.learn(total_timesteps=32, reset_num_timesteps=False)  # past the warm-up: PPO moves the actor
+    assert not torch.equal(head, model.policy.actor.act.action_head.weight)
+
+
 def test_wrapper_baseline_disables_batched_one(state_ckpt):
     model = _model(state_ckpt, _venv(n_envs=1, baseline=state_ckpt), n_steps=8, batch_size=8)
     assert not model.batched_baseline
