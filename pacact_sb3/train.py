@@ -34,8 +34,9 @@ ALGOS = {"pac_ppo": PACPPO}
 
 
 class ForceEvalCallback(BaseCallback):
-    """Every ``eval_freq`` chunk steps: deterministic episodes through :func:`evaluate`, logging success,
-    completion and force statistics (``eval/*``) and saving ``best_model.zip`` on a new best success rate.
+    """At step 0 and every ``eval_freq`` chunk steps: deterministic episodes through :func:`evaluate`, logging
+    success, completion and force statistics (``eval/*``) and saving ``best_model.zip`` on a new best success
+    rate (so it is the pretrained policy unless training beat it on these episodes).
 
     :param env_id: gymnasium id to evaluate on.
     :param eval_freq: chunk steps (summed over envs) between evaluations.
@@ -55,6 +56,12 @@ class ForceEvalCallback(BaseCallback):
 
     def _on_training_start(self) -> None:
         self._last_eval = self.num_timesteps  # a resumed run continues the schedule
+        saved = self.save_path / "eval" / "evaluations.npz"
+        if saved.exists():  # resumed: the best so far stays the bar a new best_model.zip must beat
+            self.history = [tuple(row) for row in np.load(saved)["history"].tolist()]
+            self.best_success = max(success for _, success, _ in self.history)
+        elif self.num_timesteps == 0:
+            self.run_evaluation()  # step 0: the pretrained policy is the first candidate for best_model.zip
 
     def _on_step(self) -> bool:
         if self.num_timesteps - self._last_eval >= self.eval_freq:

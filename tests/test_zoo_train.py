@@ -2,6 +2,7 @@
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 import torch
 from lerobot.policies.act.modeling_act import ACTPolicy
@@ -53,10 +54,12 @@ def test_repo_configs_parse_for_every_env():
     for name in ("pac_ppo.yml", "pac_ppo_cpu.yml"):
         for env_id in ("MetalTouch-Contour-v0", "MetalTouch-Diamond-v0", "MetalTouch-Cross-v0"):
             run = build_run(REPO_CONFIGS / name, env_id, algo_cls=PACPPO)
-            chunk = 8 if name == "pac_ppo.yml" else 10  # the cpu preset keeps c = c0 (see the file)
+            paper = name == "pac_ppo.yml"
+            chunk, log_std, lr = (8, -5.5, 1e-6) if paper else (10, -5.0, 2e-6)  # cpu: c = c0, see the file
             assert run.wrapper_specs == [("pacact_sb3.ChunkStepWrapper", {"chunk_size": chunk})]
             assert run.algo_kwargs["beta1"] == 3.0 and run.algo_kwargs["beta2"] == 2.0
-            assert run.policy_kwargs["log_std_init"] == -5.5
+            assert run.policy_kwargs["log_std_init"] == log_std
+            assert run.algo_kwargs["learning_rate"](1.0) == pytest.approx(lr)
     paper = build_run(REPO_CONFIGS / "pac_ppo.yml", ENV_ID, algo_cls=PACPPO)
     assert paper.n_envs == 16 and paper.env_kwargs["image_size"] == 512
     assert paper.algo_kwargs["learning_rate"](1.0) == pytest.approx(1e-6)
@@ -116,10 +119,17 @@ def test_train_writes_run_folder_and_exports(tiny_conf, ckpt, tmp_path):
     run_dir = final.parent
     assert final.exists() and (run_dir / "config.yml").exists() and (run_dir / "best_model.zip").exists()
     assert latest_checkpoint(run_dir) is not None
-    assert (run_dir / "eval" / "evaluations.npz").exists()
+    history = np.load(run_dir / "eval" / "evaluations.npz")["history"]
+    assert history[0, 0] == 0 and len(history) >= 2  # the pretrained policy first, then every 16 chunk steps
     assert list((run_dir / "tb").rglob("events.out.tfevents*"))
     model = PACPPO.load(final)
     assert model.num_timesteps >= 32
+
+    (run_dir / "final_model.zip").unlink()  # a longer run in the same folder resumes, validation history kept
+    train(ENV_ID, tiny_conf, pretrained=ckpt, log_folder=tmp_path / "logs", save_freq=16, eval_freq=16,
+          eval_episodes=1, eval_max_steps=16, progress_bar=False, verbose=0, n_timesteps=model.num_timesteps + 32)
+    resumed = np.load(run_dir / "eval" / "evaluations.npz")["history"]
+    assert np.array_equal(resumed[: len(history)], history) and resumed[len(history):, 0].min() > history[-1, 0]
 
     out = tmp_path / "exported"
     assert main(["export", "--model", str(final), "--out", str(out)]) == 0
