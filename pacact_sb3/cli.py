@@ -97,7 +97,9 @@ def _demo(args: argparse.Namespace) -> int:
 
     config = DemoConfig(demonstrations=args.demonstrations, pretrain_steps=args.pretrain_steps,
                         pacact_timesteps=args.timesteps, eval_episodes=args.episodes,
-                        eval_seeds=tuple(args.seeds))
+                        eval_seeds=tuple(args.seeds), pacact_seeds=tuple(args.train_seeds),
+                        validation_freq=args.validation_freq,
+                        validation_episodes=args.validation_episodes)
     run_demo(args.out, config)
     return 0
 
@@ -221,17 +223,24 @@ def build_parser() -> argparse.ArgumentParser:
         help="the whole pipeline on Contour at CPU scale: BC vs PAC-ACT, before/after table and report",
         formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog=(
-            "example:\n  pacact demo --out runs/demo      # ~45 min on 2 CPU cores; rerun to resume\n"
-            "Stages: collect -> pretrain -> evaluate BC -> PAC-ACT -> export -> evaluate PAC-ACT -> report."
+            "example:\n  pacact demo --out runs/demo      # ~25 min on 2 CPU cores; rerun to resume\n"
+            "Stages: collect -> pretrain -> evaluate BC -> PAC-ACT (3 seeds at once, validated) -> export the best\n"
+            "-> evaluate PAC-ACT -> report."
         ),
     )
     demo.add_argument("--out", default="runs/demo", help="run folder")
     demo.add_argument("--demonstrations", type=int, default=defaults.demonstrations)
     demo.add_argument("--pretrain-steps", type=int, default=defaults.pretrain_steps, help="default: the cpu preset's")
     demo.add_argument("--timesteps", type=int, default=defaults.pacact_timesteps,
-                      help="PAC-ACT chunk steps (default: zoo_configs/pac_ppo_cpu.yml's n_timesteps)")
+                      help="PAC-ACT chunk steps per seed (default: zoo_configs/pac_ppo_cpu.yml's n_timesteps)")
     demo.add_argument("--episodes", type=int, default=defaults.eval_episodes, help="evaluation episodes per seed")
-    demo.add_argument("--seeds", type=int, nargs="+", default=list(defaults.eval_seeds), help="evaluation seeds")
+    demo.add_argument("--seeds", type=int, nargs="+", default=list(defaults.eval_seeds), help="test evaluation seeds")
+    demo.add_argument("--train-seeds", type=int, nargs="+", default=list(defaults.pacact_seeds),
+                      help="PAC-ACT training seeds, trained at once (one process each)")
+    demo.add_argument("--validation-freq", type=int, default=defaults.validation_freq,
+                      help="chunk steps between validation evaluations; the best validated checkpoint is reported")
+    demo.add_argument("--validation-episodes", type=int, default=defaults.validation_episodes,
+                      help="deterministic episodes per validation evaluation (seed 1000)")
     demo.set_defaults(func=_demo)
     return parser
 

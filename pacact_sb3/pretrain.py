@@ -168,13 +168,13 @@ PRESETS: dict[str, PretrainPreset] = {
     # 2 CPU cores: no cameras (joints + the part's position, which ACT accepts instead of images), FFN 1024,
     # no CVAE (~0.2 s per batch-32 step), K=100 and c0=10 kept. Sized for a BC policy that succeeds often but not
     # always, as the paper's (60% on Contour). Measured at 300 steps (150 deterministic Contour episodes, seeds
-    # 22/32/42): 10 demonstrations 65%, 30 demonstrations 79%; about 90 s of training on 2 cores.
+    # 22/32/42): 10 demonstrations 64%, 30 demonstrations (the demo's) 78.7%; about 2 min of training on 2 cores.
     "cpu": PretrainPreset(
         name="cpu",
         images=False,
         environment_state=True,
         steps=300,
-        episodes=10,
+        episodes=30,
         batch_size=32,
         lr=1e-4,
         lr_backbone=1e-4,

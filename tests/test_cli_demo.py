@@ -3,13 +3,14 @@
 import json
 from dataclasses import replace
 
+import numpy as np
 import pytest
 import torch
 from lerobot.policies.act.modeling_act import ACTPolicy
 
 import pacact_sb3  # noqa: F401
 from pacact_sb3.cli import main
-from pacact_sb3.demo import DemoConfig, run_demo
+from pacact_sb3.demo import DemoConfig, choose_seed, run_demo
 from pacact_sb3.pretrain import get_preset
 
 torch.set_num_threads(1)
@@ -39,7 +40,8 @@ def demo_run(tmp_path_factory):
     zoo = root / "tiny_zoo.yml"
     zoo.write_text(TINY_ZOO)
     config = DemoConfig(demonstrations=2, pretrain_preset=replace(get_preset("tiny"), images=False),
-                        eval_episodes=2, eval_seeds=(42,))
+                        eval_episodes=2, eval_seeds=(42,), pacact_seeds=(0, 1),
+                        validation_freq=8, validation_episodes=1)
     report = run_demo(root / "run", config, zoo_config=zoo, progress=False)
     return root, report, config, zoo
 
@@ -50,6 +52,9 @@ def test_demo_writes_the_before_after_report(demo_run):
     text = report.read_text()
     assert "ACT (BC)" in text and "PAC-ACT" in text
     assert "Success (4 regions)" in text and "Ratio of episodes with force > 60N" in text
+    assert "highest validation success" in text and "- seed 1: test success" in text
+    chosen = choose_seed({seed: run / "logs" / "pac_ppo" / f"{ENV_ID}_s{seed}" for seed in (0, 1)})
+    assert (run / "eval_pacact.json").read_text() == (run / f"eval_pacact_s{chosen}.json").read_text()
     results = json.loads((report.parent / "results.json").read_text())
     assert set(results) == {"ACT (BC)", "PAC-ACT"}
     bc, rl = results["ACT (BC)"], results["PAC-ACT"]
@@ -114,3 +119,13 @@ def test_eval_writes_videos(demo_run, tmp_path):
 
     with av.open(str(videos[0])) as container:
         assert sum(1 for _ in container.decode(video=0)) == 12  # one frame per control step
+
+
+def test_choose_seed_takes_the_best_validation_success(tmp_path):
+    runs = {}
+    for seed, successes in {0: [0.7, 0.8, 0.75], 1: [0.7, 0.9, 0.6], 2: [0.7, 0.9, 0.9]}.items():
+        runs[seed] = tmp_path / f"s{seed}"
+        (runs[seed] / "eval").mkdir(parents=True)
+        history = np.array([[step, success, 100.0] for step, success in zip((0, 8, 16), successes, strict=True)])
+        np.savez(runs[seed] / "eval" / "evaluations.npz", history=history)
+    assert choose_seed(runs) == 1  # 0.9 first reached by seed 1; seed 2 ties it later in the order
