@@ -176,7 +176,8 @@ def run_demo(out: str | Path = "runs/demo", config: DemoConfig | None = None, zo
     run_dirs = {seed: out / "logs" / "pac_ppo" / f"{cfg.env_id}_s{seed}" for seed in cfg.pacact_seeds}
     total = int(cfg.pacact_timesteps or build_run(zoo_config, cfg.env_id, algo_cls=PACPPO).n_timesteps)
     train_kwargs = dict(env_id=cfg.env_id, conf=zoo_config, pretrained=act_dir, log_folder=out / "logs",
-                        n_timesteps=total, eval_freq=cfg.validation_freq, eval_episodes=cfg.validation_episodes)
+                        n_timesteps=total, save_freq=cfg.validation_freq, eval_freq=cfg.validation_freq,
+                        eval_episodes=cfg.validation_episodes)
     stage("PAC-ACT training", all((d / "final_model.zip").exists() for d in run_dirs.values()),
           lambda: train_seeds(run_dirs, train_kwargs, total, progress))
     chosen = choose_seed(run_dirs)
