@@ -35,7 +35,6 @@ if TYPE_CHECKING:
     from .pretrain import PretrainPreset
 
 ZOO_CPU = Path(__file__).resolve().parent.parent / "zoo_configs" / "pac_ppo_cpu.yml"
-VALIDATION_SEED = 1000  # ForceEvalCallback's episodes: disjoint from the test seeds
 
 
 @dataclass
@@ -82,13 +81,14 @@ def _pool(workers: int) -> ProcessPoolExecutor:
     return ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
 
 
-def _steps_done(run_dir: Path) -> int:
-    from .train import latest_checkpoint
+def _steps_done(run_dir: Path, total: int) -> int:
+    """Chunk steps a run has saved so far (``total`` once its final model is written)."""
+    from .train import checkpoint_steps, latest_checkpoint
 
     if (run_dir / "final_model.zip").exists():
-        return -1
+        return total
     latest = latest_checkpoint(run_dir)
-    return int(latest.stem.split("_")[2]) if latest else 0
+    return checkpoint_steps(latest) if latest else 0
 
 
 def train_seeds(run_dirs: dict[int, Path], train_kwargs: dict, total: int, progress: bool) -> None:
@@ -100,7 +100,7 @@ def train_seeds(run_dirs: dict[int, Path], train_kwargs: dict, total: int, progr
         with tqdm(total=total * len(run_dirs), desc="PAC-ACT (all seeds)", unit="chunk", disable=not progress) as bar:
             while not all(f.done() for f in futures):
                 time.sleep(5)
-                bar.update(sum(total if (n := _steps_done(d)) < 0 else n for d in run_dirs.values()) - bar.n)
+                bar.update(sum(_steps_done(d, total) for d in run_dirs.values()) - bar.n)
         for future in futures:
             future.result()  # a worker's exception surfaces here
 
@@ -117,6 +117,8 @@ def choose_seed(run_dirs: dict[int, Path]) -> int:
 
 def _selection_note(run_dirs: dict[int, Path], chosen: int, tests: dict[int, float], cfg: DemoConfig) -> str:
     """Which PAC-ACT checkpoint the tables show, and the validation curves it was picked from."""
+    from .train import VALIDATION_SEED
+
     lines = [f"PAC-ACT: {len(run_dirs)} training seeds; every {cfg.validation_freq} chunk steps each was validated "
              f"on {cfg.validation_episodes} deterministic episodes of seed {VALIDATION_SEED} (disjoint from the test "
              f"seeds; step 0 is the pretrained policy) and kept its best as `best_model.zip`. The tables show "

@@ -31,6 +31,7 @@ from .pac_ppo import PACPPO
 from .zoo import build_run
 
 ALGOS = {"pac_ppo": PACPPO}
+VALIDATION_SEED = 1000  # ForceEvalCallback's episodes (reset seeds 1000·10⁴ + i): disjoint from the paper's 22/32/42
 
 
 class ForceEvalCallback(BaseCallback):
@@ -46,7 +47,7 @@ class ForceEvalCallback(BaseCallback):
     """
 
     def __init__(self, env_id: str, eval_freq: int, n_episodes: int, env_kwargs: dict, save_path: Path,
-                 max_steps: int | None, seed: int = 1000) -> None:
+                 max_steps: int | None, seed: int = VALIDATION_SEED) -> None:
         super().__init__()
         self.env_id, self.eval_freq, self.n_episodes = env_id, eval_freq, n_episodes
         self.env_kwargs, self.save_path, self.max_steps, self.seed = env_kwargs, save_path, max_steps, seed
@@ -86,13 +87,16 @@ class ForceEvalCallback(BaseCallback):
         return metrics
 
 
+def checkpoint_steps(path: Path) -> int | None:
+    """The chunk steps of a CheckpointCallback file ``rl_model_<steps>_steps.zip`` (None for other names)."""
+    match = re.fullmatch(r"rl_model_(\d+)_steps\.zip", path.name)
+    return int(match.group(1)) if match else None
+
+
 def latest_checkpoint(run_dir: Path) -> Path | None:
     """The newest ``rl_model_<steps>_steps.zip`` in ``run_dir/checkpoints`` (by step count)."""
-    found = []
-    for path in (run_dir / "checkpoints").glob("rl_model_*_steps.zip"):
-        match = re.fullmatch(r"rl_model_(\d+)_steps\.zip", path.name)
-        if match:
-            found.append((int(match.group(1)), path))
+    found = [(steps, path) for path in (run_dir / "checkpoints").glob("rl_model_*_steps.zip")
+             if (steps := checkpoint_steps(path)) is not None]
     return max(found)[1] if found else None
 
 
