@@ -145,6 +145,14 @@ class ACTChunkActor(nn.Module):
         return self(obs)
 
 
+def action_scale(unnormalizer, action_dim: int) -> Tensor:
+    """Env units per normalised action unit, per action dimension (d_a,): the slope of the checkpoint's affine
+    action unnormalisation (the action std for LeRobot's default MEAN_STD, (max − min)/2 for MIN_MAX)."""
+    zero, one = torch.zeros(1, action_dim), torch.ones(1, action_dim)
+    inverse = unnormalizer._normalize_action
+    return (inverse(one, inverse=True) - inverse(zero, inverse=True))[0]
+
+
 def encode_observation(act: nn.Module, batch: dict[str, Tensor]) -> Tensor:
     """ACT's transformer-encoder output (S, B, D) for a normalised batch, latent = 0.
 

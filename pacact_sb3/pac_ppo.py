@@ -13,8 +13,14 @@ Differences from SB3's PPO, and nothing else:
   rollout, batched across all envs, with the policy mean — unless the wrapper already applies its own.
   The frozen baseline is rebuilt from ``policy.pretrained_path`` on the first ``learn()``, never pickled.
 * Separate learning rates per optimizer group (actor ``learning_rate``, critic × ``critic_lr_scale``).
-* Optional critic warm-up (not in the paper): for the first ``critic_warmup_steps`` chunk steps only the value
-  loss is trained, so the advantages mean something before the pretrained actor moves.
+* Chunks cut short by the end of their episode (``cut_short="executed"``, the default): the log-prob, ratio and
+  KL cover only the executed actions, and a time-limit bootstrap uses γ^k for a chunk of k < c steps — the
+  meaning of the chunk-level MDP (``"full"``: every c·d_a dimension and Γ, as before).
+* Options found by the convergence diagnosis (README, "Why post-training did not converge"; all off by
+  default): the baseline penalty's d in the checkpoint's normalised action units (``penalty_space``),
+  standardised value targets (``normalize_values``), separate gradient clipping of the critic
+  (``critic_max_grad_norm``), and a critic warm-up (``critic_warmup_steps``: only the value loss is trained at
+  first, so the advantages mean something before the pretrained actor moves).
 * Logs: ``rollout/baseline_penalty``, ``rollout/env_reward``, ``rollout/force_*``, ``rollout/success_rate``
   (SB3), ``train/kl``, ``train/kl_penalty``, ``train/log_std`` + PPO's losses and clip fraction.
 """
@@ -32,10 +38,12 @@ from gymnasium import spaces
 from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.running_mean_std import RunningMeanStd
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
 from stable_baselines3.common.utils import explained_variance
 from torch.nn import functional as F
 
+from .buffers import ChunkRolloutBuffer
 from .evaluation.metrics import force_safety_stats
 from .networks import build_actor, frozen
 from .policies import ACTActorCriticPolicy
@@ -56,17 +64,25 @@ class BaselinePenalty(BaseCallback):
         self.traces = [[] for _ in range(self.training_env.num_envs)]
         self.finished: list[np.ndarray] = []
         self.baseline_s = 0.0
+        self.cut_short_count = 0
+        self.distances: list[tuple[np.ndarray, np.ndarray]] = []
         self.start = time.perf_counter()
 
     def _on_step(self) -> bool:
         model: PACPPO = self.model  # type: ignore[assignment]
         rewards, infos, dones = self.locals["rewards"], self.locals["infos"], self.locals["dones"]
+        self._record_chunk_steps(model, infos, dones, rewards)
         if model.batched_baseline:
             t0 = time.perf_counter()
             with th.no_grad():
                 mu_base = model.baseline_actor(self.locals["obs_tensor"])
-                # Algorithm 1: d = ‖μ_θ(s) − μ_base(s)‖² with the policy mean, all envs in one batch
-                d = (model.policy.last_mean - mu_base).pow(2).sum(dim=1).cpu().numpy()
+                diff = model.policy.last_mean - mu_base
+                d_env = diff.pow(2).sum(dim=1).cpu().numpy()
+                d_normalized = (diff / model.policy.action_scale).pow(2).sum(dim=1).cpu().numpy()
+            self.distances.append((d_env, d_normalized))
+            # Algorithm 1: d = ‖μ_θ(s) − μ_base(s)‖² with the policy mean, all envs in one batch (env units, or
+            # the checkpoint's normalised action units with penalty_space="normalized")
+            d = d_normalized if model.penalty_space == "normalized" else d_env
             penalty = model.beta2 * d
             rewards -= penalty.astype(rewards.dtype)  # Eq. (9) (r'_t): r = R_env − β2·d, in place (SB3's buffer)
             self.baseline_s += time.perf_counter() - t0
@@ -82,7 +98,34 @@ class BaselinePenalty(BaseCallback):
                 self.traces[i] = []
         return True
 
+    def _record_chunk_steps(self, model: PACPPO, infos: list[dict], dones: np.ndarray, rewards: np.ndarray) -> None:
+        """Store each chunk's executed actions; with ``cut_short="executed"`` re-score a cut-short chunk's log-prob
+        over them and correct SB3's time-limit bootstrap from Γ·V(s_T) to γ^k·V(s_T)."""
+        policy, c = model.policy, model.chunk_size
+        steps = np.array([info.get("chunk_steps", c) for info in infos])
+        model.rollout_buffer.chunk_steps[model.rollout_buffer.pos] = steps  # SB3 adds this transition at pos
+        short = np.flatnonzero(steps < c)
+        if model.cut_short != "executed" or len(short) == 0:
+            return
+        self.cut_short_count += len(short)
+        with th.no_grad():
+            distribution = policy._distribution(policy.last_mean)
+            actions = th.as_tensor(self.locals["actions"], device=model.device)
+            log_prob = policy.chunk_log_prob(distribution, actions, th.as_tensor(steps, device=model.device))
+            self.locals["log_probs"][short] = log_prob[short]
+            for idx in short:
+                info = infos[idx]
+                truncated = info.get("TimeLimit.truncated", False) and info.get("terminal_observation") is not None
+                if dones[idx] and truncated:
+                    value = policy.predict_values(policy.obs_to_tensor(info["terminal_observation"])[0])[0].item()
+                    # SB3 then adds Γ·V(s_T); a chunk of k steps discounts its successor by γ^k
+                    rewards[idx] += (model.step_gamma ** steps[idx] - model.gamma) * value
+
     def _on_rollout_end(self) -> None:
+        self.logger.record("rollout/cut_short_chunks", self.cut_short_count)
+        if self.distances:  # d = ‖μ_θ − μ_base‖² per chunk, both units, whichever the penalty uses
+            self.logger.record("rollout/baseline_d_env", float(np.mean([d for d, _ in self.distances])))
+            self.logger.record("rollout/baseline_d_normalized", float(np.mean([d for _, d in self.distances])))
         self.logger.record("rollout/baseline_penalty", float(np.mean(self.penalties)))
         self.logger.record("rollout/env_reward", float(np.nanmean(self.env_rewards)))
         total = time.perf_counter() - self.start
@@ -109,6 +152,14 @@ class PACPPO(PPO):
         penalises itself.
     :param critic_warmup_steps: chunk steps (summed over envs) during which the actor and log σ stay frozen
         and only the critic is trained (0, the paper: none).
+    :param cut_short: ``"executed"`` (a chunk cut short by its episode's end is scored over its executed actions,
+        and bootstrapped with γ^k) or ``"full"`` (all c·d_a dimensions and Γ).
+    :param penalty_space: units of the baseline penalty's d: ``"env"`` (the paper's reading here: rad²) or
+        ``"normalized"`` (the checkpoint's normalised action units, per dimension divided by the action std).
+    :param normalize_values: fit the critic to standardised returns (running mean / std, with the value
+        head rescaled to keep its outputs when the statistics move: PopArt's "preserving outputs").
+    :param critic_max_grad_norm: clip the critic's gradient norm separately by this (``max_grad_norm`` then
+        covers the actor and log σ only); None: one norm over all parameters (SB3's).
     :param kwargs: everything else :class:`stable_baselines3.PPO` takes.
     """
 
@@ -129,10 +180,22 @@ class PACPPO(PPO):
         beta1: float = 3.0,
         beta2: float = 2.0,
         critic_warmup_steps: int = 0,
+        cut_short: str = "executed",
+        penalty_space: str = "env",
+        normalize_values: bool = False,
+        critic_max_grad_norm: float | None = None,
         **kwargs: Any,
     ) -> None:
+        if cut_short not in ("executed", "full"):
+            raise ValueError(f"cut_short must be 'executed' or 'full', got {cut_short!r}")
+        if penalty_space not in ("env", "normalized"):
+            raise ValueError(f"penalty_space must be 'env' or 'normalized', got {penalty_space!r}")
         self.step_gamma, self.beta1, self.beta2 = gamma, beta1, beta2
         self.critic_warmup_steps = int(critic_warmup_steps)
+        self.cut_short, self.penalty_space = cut_short, penalty_space
+        self.normalize_values, self.critic_max_grad_norm = bool(normalize_values), critic_max_grad_norm
+        self.return_rms = RunningMeanStd(shape=())
+        kwargs.setdefault("rollout_buffer_class", ChunkRolloutBuffer)
         self.baseline_actor = None
         super().__init__(policy, env, learning_rate=learning_rate, n_steps=n_steps, batch_size=batch_size,
                          n_epochs=n_epochs, gamma=gamma, gae_lambda=gae_lambda, clip_range=clip_range,
@@ -175,6 +238,30 @@ class PACPPO(PPO):
         callbacks = [] if callback is None else list(callback) if isinstance(callback, list) else [callback]
         return super()._init_callback(CallbackList([BaselinePenalty(), *callbacks]), progress_bar)
 
+    def _update_value_normalization(self) -> None:
+        """Running mean / std of the rollout's returns; the value head's last layer is rescaled so V(s) is
+        unchanged by the update (PopArt's "preserving outputs")."""
+        self.return_rms.update(self.rollout_buffer.returns.flatten())
+        policy = self.policy
+        old_mean, old_std = policy.value_mean.clone(), policy.value_std.clone()
+        new_mean = th.as_tensor(self.return_rms.mean, dtype=th.float32, device=self.device)
+        new_std = th.as_tensor(np.sqrt(self.return_rms.var), dtype=th.float32, device=self.device).clamp(min=1e-2)
+        head = policy.critic.value_head[-1]
+        with th.no_grad():
+            head.weight.mul_(old_std / new_std)
+            head.bias.mul_(old_std).add_(old_mean - new_mean).div_(new_std)
+            policy.value_mean.copy_(new_mean)
+            policy.value_std.copy_(new_std)
+
+    def _clip_gradients(self) -> None:
+        """One norm over all parameters (SB3's), or the actor's and the critic's clipped separately."""
+        if self.critic_max_grad_norm is None:
+            th.nn.utils.clip_grad_norm_(self.policy.parameters(), self.max_grad_norm)
+            return
+        groups = {group["name"]: group["params"] for group in self.policy.optimizer.param_groups}
+        th.nn.utils.clip_grad_norm_(groups["actor"], self.max_grad_norm)
+        th.nn.utils.clip_grad_norm_(groups["critic"], self.critic_max_grad_norm)
+
     def _excluded_save_params(self) -> list[str]:
         return [*super()._excluded_save_params(), "baseline_actor"]
 
@@ -198,6 +285,8 @@ class PACPPO(PPO):
         if self.clip_range_vf is not None:
             clip_range_vf = self.clip_range_vf(self._current_progress_remaining)  # type: ignore[operator]
 
+        if self.normalize_values:
+            self._update_value_normalization()
         warmup = self.num_timesteps <= self.critic_warmup_steps  # critic warm-up: the actor does not move yet
         entropy_losses, pg_losses, value_losses, clip_fractions, kls = [], [], [], [], []
         continue_training = True
@@ -207,7 +296,9 @@ class PACPPO(PPO):
                 actions = rollout_data.actions
                 if isinstance(self.action_space, spaces.Discrete):
                     actions = rollout_data.actions.long().flatten()
-                values, log_prob, entropy = self.policy.evaluate_actions(rollout_data.observations, actions)
+                chunk_steps = rollout_data.chunk_steps if self.cut_short == "executed" else None
+                values, log_prob, entropy = self.policy.evaluate_actions(rollout_data.observations, actions,
+                                                                         chunk_steps)
                 values = values.flatten()
                 advantages = rollout_data.advantages
                 if self.normalize_advantage and len(advantages) > 1:
@@ -228,6 +319,8 @@ class PACPPO(PPO):
                         values - rollout_data.old_values, -clip_range_vf, clip_range_vf
                     )
                 value_loss = F.mse_loss(rollout_data.returns, values_pred)  # Algorithm 1: L_value = MSE(V, V_target)
+                if self.normalize_values:
+                    value_loss = value_loss / self.policy.value_std**2  # the MSE of the standardised targets
                 value_losses.append(value_loss.item())
                 entropy_loss = -th.mean(-log_prob) if entropy is None else -th.mean(entropy)
                 entropy_losses.append(entropy_loss.item())
@@ -249,7 +342,7 @@ class PACPPO(PPO):
 
                 self.policy.optimizer.zero_grad()
                 loss.backward()
-                th.nn.utils.clip_grad_norm_(self.policy.parameters(), self.max_grad_norm)
+                self._clip_gradients()
                 self.policy.optimizer.step()
 
             self._n_updates += 1
@@ -267,6 +360,9 @@ class PACPPO(PPO):
         self.logger.record("train/loss", loss.item())
         self.logger.record("train/explained_variance", explained_var)
         self.logger.record("train/critic_warmup", float(warmup))
+        if self.normalize_values:
+            self.logger.record("train/value_mean", self.policy.value_mean.item())
+            self.logger.record("train/value_std", self.policy.value_std.item())
         if hasattr(self.policy, "log_std"):
             self.logger.record("train/std", th.exp(self.policy.log_std).mean().item())
             self.logger.record("train/log_std", self.policy.log_std.mean().item())

@@ -2,8 +2,11 @@
 Actor-Critic).
 
 π_θ(a|s) = N(μ_θ(s), diag(σ²)) over the flattened c·d_a chunk, with μ_θ(s) the first c actions of the ACT
-chunk in **env units** (rad for Metal Touch's absolute joint targets), so **σ is in env units too**:
-log σ = −5.5 means σ ≈ 4.1·10⁻³ rad. log σ is state-independent and learnable (SB3's ``log_std``).
+chunk in **env units** (rad for Metal Touch's absolute joint targets). With ``noise_space="env"`` (default)
+**σ is in env units too**: log σ = −5.5 means σ ≈ 4.1·10⁻³ rad on every joint. With ``noise_space="normalized"``
+σ is in the checkpoint's normalised action units: dimension i gets σ·s_i, s_i the slope of the checkpoint's
+action unnormalisation (the demonstrations' action std), so joints the demonstrations hardly move get little
+noise. log σ is state-independent and learnable (SB3's ``log_std``); the per-dimension scale is fixed.
 
 The policy consumes raw env observations (as SB3 stores them: uint8 images, channel-last or transposed by
 ``VecTransposeImage``) and applies the checkpoint's LeRobot normalisation once, inside the networks
@@ -31,12 +34,14 @@ from .networks import (
     ACTEncoderCritic,
     ACTFlatDecoderCritic,
     ACTInputs,
+    action_scale,
     check_act_fits,
     find_normalizers,
     load_act,
 )
 
 CRITICS = {"encoder": ACTEncoderCritic, "flat_decoder": ACTFlatDecoderCritic}
+NOISE_SPACES = ("env", "normalized")
 
 
 class RawObservation(BaseFeaturesExtractor):
@@ -58,7 +63,9 @@ class ACTActorCriticPolicy(ActorCriticPolicy):
     :param pretrained_path: a LeRobot ACT checkpoint directory (config, weights, processors).
     :param act_config: instead of a checkpoint, a bare ``ACTConfig`` (random weights; for tests).
     :param dataset_stats: normalisation stats for ``act_config`` (identity if None).
-    :param log_std_init: initial log σ, σ in env units (paper: −5.5 Metal Touch, −3.0 Square).
+    :param log_std_init: initial log σ (paper: −5.5 Metal Touch, −3.0 Square), in ``noise_space`` units.
+    :param noise_space: ``"env"`` (σ in env units, the paper's reading here) or ``"normalized"`` (σ in the
+        checkpoint's normalised action units, scaled per dimension by the action std).
     :param critic: ``"encoder"`` (paper) or ``"flat_decoder"`` (ablation: keeps the decoder).
     :param keep_cvae: ablation: keep the CVAE, z ~ N(0, I) at every actor forward.
     :param critic_lr_scale: critic lr / actor lr (paper: 1e-5 / 1e-6 = 10); log σ uses the actor's lr.
@@ -80,19 +87,22 @@ class ACTActorCriticPolicy(ActorCriticPolicy):
         critic_lr_scale: float = 10.0,
         value_hidden: tuple[int, ...] = (256, 256),
         chunk_size: int | None = None,
+        noise_space: str = "env",
         **kwargs: Any,
     ) -> None:
         if (pretrained_path is None) == (act_config is None):
             raise ValueError("give exactly one of pretrained_path (a LeRobot ACT checkpoint dir) or act_config")
         if critic not in CRITICS:
             raise ValueError(f"critic must be one of {sorted(CRITICS)}, got {critic!r}")
+        if noise_space not in NOISE_SPACES:
+            raise ValueError(f"noise_space must be one of {NOISE_SPACES}, got {noise_space!r}")
         if kwargs.get("use_sde"):
             raise ValueError("ACTActorCriticPolicy uses a state-independent diagonal Gaussian, not use_sde")
         self.pretrained_path = None if pretrained_path is None else os.fspath(pretrained_path)
         self.act_config, self.dataset_stats = act_config, dataset_stats
         self.critic_kind, self.keep_cvae = critic, keep_cvae
         self.critic_lr_scale, self.value_hidden = float(critic_lr_scale), tuple(value_hidden)
-        self.chunk_size = chunk_size
+        self.chunk_size, self.noise_space = chunk_size, noise_space
         kwargs.setdefault("features_extractor_class", RawObservation)
         kwargs.setdefault("normalize_images", False)
         kwargs["ortho_init"] = False  # never re-initialise pretrained weights
@@ -123,7 +133,15 @@ class ACTActorCriticPolicy(ActorCriticPolicy):
 
         assert isinstance(self.action_dist, DiagGaussianDistribution), "ACT policies need a Box action space"
         # Eq. (4): a ~ N(μ_θ(s), Σ), Σ = diag(σ²): learnable, state-independent log σ (env units)
+        self.step_action_dim = step_dim
         self.log_std = nn.Parameter(torch.full((total,), float(self.log_std_init)))
+        # env units per normalised action unit, per chunk dim: σ_env = σ·scale with noise_space="normalized"
+        self.register_buffer("action_scale", action_scale(unnorm, step_dim).repeat(self.chunk_size), persistent=False)
+        noise_scale = self.action_scale if self.noise_space == "normalized" else torch.ones(total)
+        self.register_buffer("log_noise_scale", noise_scale.log(), persistent=False)
+        # value normalisation (PACPPO(normalize_values=True)): V(s) = critic(s)·value_std + value_mean
+        self.register_buffer("value_mean", torch.zeros(()))
+        self.register_buffer("value_std", torch.ones(()))
         actor_params = [p for p in self.actor.parameters() if p.requires_grad] + [self.log_std]
         critic_params = [p for p in self.critic.parameters() if p.requires_grad]
         lr = lr_schedule(1)
@@ -141,32 +159,43 @@ class ACTActorCriticPolicy(ActorCriticPolicy):
         data.update(pretrained_path=self.pretrained_path, act_config=self.act_config,
                     dataset_stats=self.dataset_stats, critic=self.critic_kind, keep_cvae=self.keep_cvae,
                     critic_lr_scale=self.critic_lr_scale, value_hidden=self.value_hidden,
-                    chunk_size=self.chunk_size)
+                    chunk_size=self.chunk_size, noise_space=self.noise_space)
         for key in ("net_arch", "activation_fn", "ortho_init"):
             data.pop(key, None)
         return data
 
     # ------------------------------------------------------------------------------------------ forward
     def _distribution(self, mean: torch.Tensor) -> Distribution:
-        return self.action_dist.proba_distribution(mean, self.log_std)
+        return self.action_dist.proba_distribution(mean, self.log_std + self.log_noise_scale)
+
+    def chunk_log_prob(self, distribution: Distribution, actions: torch.Tensor,
+                       chunk_steps: torch.Tensor | None = None) -> torch.Tensor:
+        """log π(a|s) over the flattened chunk; with ``chunk_steps`` (k per row) only over the first k·d_a
+        dimensions, the actions that ran (a chunk cut short by the end of its episode)."""
+        if chunk_steps is None:
+            return distribution.log_prob(actions)  # Eq. (2): log π over the flattened c·d_a chunk
+        per_dim = distribution.distribution.log_prob(actions)
+        executed = torch.arange(per_dim.shape[1], device=per_dim.device) < chunk_steps[:, None] * self.step_action_dim
+        return (per_dim * executed).sum(dim=1)
 
     def forward(self, obs: PyTorchObs, deterministic: bool = False):
         mean = self.actor(obs)
         self.last_mean = mean  # μ_θ(s), read by PACPPO's batched baseline penalty (Algorithm 1)
         distribution = self._distribution(mean)
         actions = distribution.get_actions(deterministic=deterministic)
-        log_prob = distribution.log_prob(actions)  # Eq. (2): log π over the flattened c·d_a chunk
-        return actions, self.critic(obs), log_prob
+        return actions, self.predict_values(obs), self.chunk_log_prob(distribution, actions)
 
-    def evaluate_actions(self, obs: PyTorchObs, actions: torch.Tensor):
+    def evaluate_actions(self, obs: PyTorchObs, actions: torch.Tensor, chunk_steps: torch.Tensor | None = None):
+        """V(s), log π(a|s) (over the executed actions with ``chunk_steps``) and the entropy."""
         distribution = self._distribution(self.actor(obs))
-        return self.critic(obs), distribution.log_prob(actions), distribution.entropy()
+        return (self.predict_values(obs), self.chunk_log_prob(distribution, actions, chunk_steps),
+                distribution.entropy())
 
     def get_distribution(self, obs: PyTorchObs) -> Distribution:
         return self._distribution(self.actor(obs))
 
     def predict_values(self, obs: PyTorchObs) -> torch.Tensor:
-        return self.critic(obs)
+        return self.critic(obs) * self.value_std + self.value_mean
 
     def _predict(self, observation: PyTorchObs, deterministic: bool = False) -> torch.Tensor:
         return self.get_distribution(observation).get_actions(deterministic=deterministic)

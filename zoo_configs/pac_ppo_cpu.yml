@@ -26,7 +26,10 @@ MetalTouch-Contour-v0: &metal_touch
   env_kwargs:
     cameras: []                   # state-only variant (the cpu pretrain preset)
     environment_state: true
-  policy_kwargs: "dict(log_std_init=-5.0, critic_lr_scale=10.0)"  # paper log sigma -5.5: see learning_rate
+  normalize_values: true          # not in the paper: standardised value targets (README, "Why post-training ...")
+  cut_short: executed             # the chunk-level MDP's meaning (the default): only executed actions in log pi
+  policy_kwargs: "dict(log_std_init=-2.5, noise_space='normalized', critic_lr_scale=10.0)"  # sigma in the
+                                  # checkpoint's normalised action units (README, "Why post-training ...")
 
 MetalTouch-Diamond-v0:
   <<: *metal_touch

@@ -1,0 +1,120 @@
+"""Lead 1 of the convergence diagnosis: what exploration noise does to a pretrained policy (no training).
+
+Rolls the pretrained ACT, wrapped as :class:`~pacact_sb3.ACTActorCriticPolicy` (c-step chunks, the mean of the
+Gaussian = the BC chunk), deterministically and with sampled chunks for several log σ, with σ in env units
+(rad) or in the checkpoint's normalised action units (``noise_space``). Per setting it prints success, the
+return the learner sees (env reward, the training episode limit), its worst episode, how much of it the force
+penalty makes, force statistics, and how often a chunk is cut short (termination / time limit inside a chunk).
+
+Example (README, "Why post-training did not converge")::
+
+    .venv/bin/python benchmarks/noise_scale.py --checkpoint runs/bc/Contour/act --env MetalTouch-Contour-v0 \\
+        --episodes 50 --log-std -5.5 -5.0 -6.5 -8.0 --spaces env normalized
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+import gymnasium as gym
+import numpy as np
+import torch
+
+import pacact_sb3  # noqa: F401  (registers the env ids)
+from pacact_sb3 import ACTActorCriticPolicy, ChunkStepWrapper
+from pacact_sb3.lerobot_bridge import env_kwargs_from_features, load_act_checkpoint
+
+FORCE_LIMIT = 60.0
+
+
+def make_policy(checkpoint: str, env: ChunkStepWrapper, log_std: float, space: str) -> ACTActorCriticPolicy:
+    return ACTActorCriticPolicy(env.observation_space, env.action_space, lambda _: 1e-6, pretrained_path=checkpoint,
+                                log_std_init=log_std, noise_space=space, chunk_size=env.chunk_size).eval()
+
+
+def rollout(policy: ACTActorCriticPolicy, env: ChunkStepWrapper, seed: int, deterministic: bool) -> dict:
+    """One episode; reward terms summed over every control step (the raw env under the wrapper)."""
+    obs, _ = env.reset(seed=seed)
+    terms: dict[str, float] = {}
+    forces, cut_short, chunks, done, info = [], 0, 0, False, {}
+    base = env.env
+    while not done:
+        chunk, _ = policy.predict(obs, deterministic=deterministic)
+        chunk = chunk.reshape(env.chunk_size, -1)
+        chunks += 1
+        for i, action in enumerate(chunk):
+            obs, _, terminated, truncated, info = base.step(action.astype(np.float32))
+            forces.append(info["f_total"])
+            for key, value in info["reward_terms"].items():
+                terms[key] = terms.get(key, 0.0) + value
+            done = terminated or truncated
+            if done:
+                cut_short += i + 1 < env.chunk_size
+                break
+    forces = np.asarray(forces)
+    return {"success": bool(info["is_success"]), "return": sum(terms.values()), "terms": terms, "chunks": chunks,
+            "cut_short": cut_short, "peak_force": float(forces.max()), "over_limit": float(np.mean(forces > 60.0)),
+            "steps": len(forces)}
+
+
+def summarise(label: str, episodes: list[dict]) -> dict:
+    returns = np.array([e["return"] for e in episodes])
+    p_force = np.array([e["terms"].get("p_force", 0.0) for e in episodes])
+    row = {
+        "setting": label,
+        "success": float(np.mean([e["success"] for e in episodes])),
+        "return_mean": float(returns.mean()), "return_std": float(returns.std()), "return_worst": float(returns.min()),
+        "p_force_mean": float(p_force.mean()),
+        "return_var_share_p_force": float(np.var(p_force) / max(np.var(returns), 1e-12)),
+        "median_peak_force": float(np.median([e["peak_force"] for e in episodes])),
+        "readings_over_60N": float(np.mean(np.concatenate([[e["over_limit"]] * e["steps"] for e in episodes]))),
+        "episodes_over_60N": float(np.mean([e["peak_force"] > FORCE_LIMIT for e in episodes])),
+        "cut_short_per_chunk": float(sum(e["cut_short"] for e in episodes) / sum(e["chunks"] for e in episodes)),
+    }
+    print(f"{label:>22} | {row['success']:6.0%} | {row['return_mean']:8.1f} ± {row['return_std']:7.1f} | "
+          f"{row['return_worst']:8.1f} | {row['p_force_mean']:8.1f} | {row['return_var_share_p_force']:5.2f} | "
+          f"{row['median_peak_force']:7.1f} | {row['readings_over_60N']:6.1%} | {row['episodes_over_60N']:5.0%} | "
+          f"{row['cut_short_per_chunk']:.3f}", flush=True)
+    return row
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--checkpoint", required=True, help="LeRobot ACT checkpoint folder (the BC policy)")
+    parser.add_argument("--env", default="MetalTouch-Contour-v0")
+    parser.add_argument("--episodes", type=int, default=50)
+    parser.add_argument("--seed", type=int, default=555, help="reset seeds seed·10⁴ + i (not a test seed)")
+    parser.add_argument("--chunk-size", type=int, default=10)
+    parser.add_argument("--log-std", type=float, nargs="+", default=[-5.5, -5.0, -6.5, -8.0])
+    parser.add_argument("--spaces", nargs="+", default=["env", "normalized"], choices=["env", "normalized"])
+    parser.add_argument("--no-deterministic", action="store_true", help="skip the deterministic row")
+    parser.add_argument("--json", help="also write the rows here")
+    args = parser.parse_args()
+    torch.set_num_threads(1)
+
+    features = load_act_checkpoint(args.checkpoint)[0].config.input_features
+    env = ChunkStepWrapper(gym.make(args.env, **env_kwargs_from_features(features)), chunk_size=args.chunk_size)
+    seeds = [args.seed * 10_000 + i for i in range(args.episodes)]
+    scale = make_policy(args.checkpoint, env, -5.5, "normalized").action_scale[: env.step_action_dim]
+    print(f"{args.env}, c = {args.chunk_size}, {args.episodes} episodes (limit {env.spec.max_episode_steps or 512});"
+          f" action std per joint (rad): {np.round(scale.numpy(), 4).tolist()}")
+    print(f"{'setting':>22} | success | return mean ± std  |   worst  | p_force  | var share | peak F | >60 N  | "
+          f"ep>60 | cut short")
+    rows = []
+    if not args.no_deterministic:
+        policy = make_policy(args.checkpoint, env, -5.5, "env")
+        rows.append(summarise("deterministic", [rollout(policy, env, s, True) for s in seeds]))
+    for space in args.spaces:
+        for log_std in args.log_std:
+            policy = make_policy(args.checkpoint, env, log_std, space)
+            torch.manual_seed(0)
+            rows.append(summarise(f"log σ {log_std:+.1f} ({space})", [rollout(policy, env, s, False) for s in seeds]))
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump({"env": args.env, "episodes": args.episodes, "chunk_size": args.chunk_size,
+                       "action_std": scale.tolist(), "rows": rows}, f, indent=2)
+
+
+if __name__ == "__main__":
+    main()

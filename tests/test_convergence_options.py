@@ -1,0 +1,159 @@
+"""The options found by the convergence diagnosis: σ in normalised action units, cut-short chunks, standardised
+value targets, the penalty in normalised units, separate critic gradient clipping (and the paper's defaults)."""
+
+import inspect
+
+import numpy as np
+import pytest
+import torch
+import yaml
+from stable_baselines3.common.env_util import make_vec_env
+from tiny_act import make_tiny_checkpoint
+
+import pacact_sb3  # noqa: F401
+from pacact_sb3 import PACPPO, ACTActorCriticPolicy, ChunkStepWrapper
+from pacact_sb3.demo import ZOO_CPU
+
+torch.set_num_threads(1)
+
+ENV_ID = "MetalTouch-Contour-v0"
+STATE_ONLY = dict(cameras=(), environment_state=True)
+ACTION_STD = 0.2  # tiny_act.synthetic_stats
+
+
+@pytest.fixture(scope="module")
+def ckpt(tmp_path_factory):
+    return str(make_tiny_checkpoint(tmp_path_factory.mktemp("ckpt") / "state", cameras=(), environment_state=True))
+
+
+def _venv(n_envs=2, chunk_size=8, max_episode_steps=None):
+    env_kwargs = dict(STATE_ONLY, **({"max_episode_steps": max_episode_steps} if max_episode_steps else {}))
+    return make_vec_env(ENV_ID, n_envs=n_envs, seed=0, env_kwargs=env_kwargs, wrapper_class=ChunkStepWrapper,
+                        wrapper_kwargs=dict(chunk_size=chunk_size))
+
+
+def _model(ckpt, venv=None, policy_kwargs=None, **kwargs):
+    kwargs = {"n_steps": 8, "batch_size": 16, "n_epochs": 1, "seed": 0, **kwargs}
+    return PACPPO("ACTPolicy", venv or _venv(), policy_kwargs={"pretrained_path": ckpt, **(policy_kwargs or {})},
+                  **kwargs)
+
+
+def _collect(model):
+    _, callback = model._setup_learn(model.n_steps * model.n_envs, None)
+    callback.on_training_start(locals(), globals())
+    model.collect_rollouts(model.env, callback, model.rollout_buffer, n_rollout_steps=model.n_steps)
+    return callback.callbacks[0]
+
+
+def test_paper_defaults_unchanged():
+    algo = {k: p.default for k, p in inspect.signature(PACPPO).parameters.items()}
+    assert (algo["penalty_space"], algo["normalize_values"], algo["critic_max_grad_norm"]) == ("env", False, None)
+    assert algo["cut_short"] == "executed"  # the chunk-level MDP's meaning, not a tunable departure
+    assert inspect.signature(ACTActorCriticPolicy).parameters["noise_space"].default == "env"
+    with open("zoo_configs/pac_ppo.yml") as f:
+        paper = yaml.safe_load(f)["MetalTouch-Contour-v0"]
+    assert "normalize_values" not in paper and "noise_space" not in paper["policy_kwargs"]
+    assert "log_std_init=-5.5" in paper["policy_kwargs"] and paper["learning_rate"] == 1e-6
+    with open(ZOO_CPU) as f:
+        cpu = yaml.safe_load(f)["MetalTouch-Contour-v0"]
+    assert "noise_space='normalized'" in cpu["policy_kwargs"] and cpu["normalize_values"] is True
+
+
+def test_bad_option_values_are_refused(ckpt):
+    with pytest.raises(ValueError, match="cut_short"):
+        _model(ckpt, cut_short="half")
+    with pytest.raises(ValueError, match="penalty_space"):
+        _model(ckpt, penalty_space="rad")
+    with pytest.raises(ValueError, match="noise_space"):
+        _model(ckpt, policy_kwargs=dict(noise_space="joint"))
+
+
+@pytest.mark.parametrize("space, scale", [("env", 1.0), ("normalized", ACTION_STD)])
+def test_noise_space_scales_sigma_by_the_action_std(ckpt, space, scale):
+    model = _model(ckpt, policy_kwargs=dict(log_std_init=-3.0, noise_space=space))
+    policy = model.policy
+    torch.testing.assert_close(policy.action_scale, torch.full((48,), ACTION_STD), atol=1e-6, rtol=1e-6)
+    obs = {k: torch.as_tensor(v) for k, v in model.env.reset().items()}
+    std = policy.get_distribution(obs).distribution.stddev
+    torch.testing.assert_close(std, torch.full_like(std, np.exp(-3.0) * scale), atol=1e-7, rtol=1e-5)
+
+
+def test_cut_short_chunks_are_scored_over_executed_actions(ckpt):
+    """Time limit 12 with c = 8: every second chunk runs 4 actions; its log-prob covers 4·6 dims, not 48."""
+    def collected(cut_short):  # each model seeded at construction and collected at once: the same samples
+        model = _model(ckpt, _venv(max_episode_steps=12), cut_short=cut_short)
+        with torch.no_grad():  # V(s) = 5 everywhere, so the bootstrap correction is known
+            model.policy.critic.value_head[-1].weight.zero_()
+            model.policy.critic.value_head[-1].bias.fill_(5.0)
+        _collect(model)
+        return model
+
+    executed, full = collected("executed"), collected("full")
+    steps = executed.rollout_buffer.chunk_steps
+    assert set(np.unique(steps)) == {4.0, 8.0} and (steps == 4).sum() == 8  # 2 envs x 4 of 8 chunks
+    np.testing.assert_array_equal(steps, full.rollout_buffer.chunk_steps)
+    np.testing.assert_array_equal(executed.rollout_buffer.actions, full.rollout_buffer.actions)  # same samples
+
+    policy, buf = executed.policy, executed.rollout_buffer
+    obs = {k: torch.as_tensor(v[:, 0]) for k, v in buf.observations.items()}
+    actions, chunk_steps = torch.as_tensor(buf.actions[:, 0]), torch.as_tensor(steps[:, 0])
+    with torch.no_grad():
+        per_dim = policy.get_distribution(obs).distribution.log_prob(actions)
+    short = chunk_steps == 4
+    np.testing.assert_allclose(buf.log_probs[short.numpy(), 0], per_dim[short, :24].sum(1), rtol=1e-5)
+    np.testing.assert_allclose(buf.log_probs[~short.numpy(), 0], per_dim[~short].sum(1), rtol=1e-5)
+    np.testing.assert_allclose(full.rollout_buffer.log_probs[:, 0], per_dim.sum(1), rtol=1e-5)
+    # the time-limit bootstrap: SB3 adds Γ·V = γ^8·5; a 4-step chunk needs γ^4·5
+    diff = buf.rewards - full.rollout_buffer.rewards
+    np.testing.assert_allclose(diff[steps == 4], (0.99**4 - 0.99**8) * 5.0, rtol=1e-4)
+    np.testing.assert_allclose(diff[steps == 8], 0.0, atol=1e-6)
+
+    sample = next(buf.get(16))  # the samples carry chunk_steps, and train() runs on them
+    assert sample.chunk_steps.shape == (16,)
+    executed.train()
+
+
+def test_normalized_values_keep_outputs_and_fit_standardised_targets(ckpt, tmp_path):
+    model = _model(ckpt, normalize_values=True)
+    _collect(model)
+    buf = model.rollout_buffer
+    obs = {k: torch.as_tensor(v[:, 0]) for k, v in buf.observations.items()}
+    with torch.no_grad():
+        before = model.policy.predict_values(obs)
+    model._update_value_normalization()
+    with torch.no_grad():
+        after = model.policy.predict_values(obs)
+    torch.testing.assert_close(after, before, atol=1e-4, rtol=1e-4)  # PopArt: outputs preserved
+    assert model.policy.value_std.item() == pytest.approx(buf.returns.std(), rel=0.05)
+    assert model.policy.value_mean.item() == pytest.approx(buf.returns.mean(), rel=1e-3, abs=1e-3)
+    model.learn(16, reset_num_timesteps=False)
+    model.save(tmp_path / "m.zip")
+    loaded = PACPPO.load(tmp_path / "m.zip")
+    assert loaded.policy.value_std.item() == pytest.approx(model.policy.value_std.item())
+    assert loaded.normalize_values and loaded.return_rms.count == model.return_rms.count
+
+
+def test_penalty_space_normalized_divides_by_the_action_std(ckpt):
+    penalties = {}
+    for space in ("env", "normalized"):
+        model = _model(ckpt, penalty_space=space)
+        with torch.no_grad():  # move the actor's mean by 0.01 normalised units on every dimension
+            model.policy.actor.act.action_head.bias.add_(0.01)
+        penalties[space] = np.concatenate(_collect(model).penalties)
+    env_d = 48 * (0.01 * ACTION_STD) ** 2  # the mean moved by 0.01·std rad on 48 dims
+    np.testing.assert_allclose(penalties["env"], 2.0 * env_d, rtol=1e-3)
+    np.testing.assert_allclose(penalties["normalized"], 2.0 * 48 * 0.01**2, rtol=1e-3)
+
+
+def test_critic_gradients_clipped_separately(ckpt):
+    model = _model(ckpt, critic_max_grad_norm=0.01, max_grad_norm=1e6)
+    _collect(model)
+    data = next(model.rollout_buffer.get(16))
+    values, log_prob, _ = model.policy.evaluate_actions(data.observations, data.actions)
+    loss = ((values.flatten() - data.returns) ** 2).mean() - (log_prob * data.advantages).mean()
+    loss.backward()
+    model._clip_gradients()
+    groups = {g["name"]: g["params"] for g in model.policy.optimizer.param_groups}
+    norm = lambda params: torch.norm(torch.stack([p.grad.norm() for p in params if p.grad is not None]))  # noqa: E731
+    assert norm(groups["critic"]).item() == pytest.approx(0.01, rel=1e-3)
+    assert norm(groups["actor"]).item() > 0.01  # untouched by the critic's bound
