@@ -95,12 +95,12 @@ def _export(args: argparse.Namespace) -> int:
 def _demo(args: argparse.Namespace) -> int:
     from .demo import run_demo
 
-    config = DemoConfig(demonstrations=args.demonstrations, pretrain_steps=args.pretrain_steps,
+    config = DemoConfig(env_id=args.env, demonstrations=args.demonstrations, pretrain_steps=args.pretrain_steps,
                         pacact_timesteps=args.timesteps, eval_episodes=args.episodes,
                         eval_seeds=tuple(args.seeds), pacact_seeds=tuple(args.train_seeds),
                         validation_freq=args.validation_freq,
                         validation_episodes=args.validation_episodes)
-    run_demo(args.out, config)
+    run_demo(args.out, config, results_dir=args.results)
     return 0
 
 
@@ -220,15 +220,19 @@ def build_parser() -> argparse.ArgumentParser:
     defaults = DemoConfig()
     demo = sub.add_parser(
         "demo",
-        help="the whole pipeline on Contour at CPU scale: BC vs PAC-ACT, before/after table and report",
+        help="the whole pipeline on one Metal Touch task at CPU scale: BC vs PAC-ACT's final models, report",
         formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog=(
-            "example:\n  pacact demo --out runs/demo      # ~25 min on 2 CPU cores; rerun to resume\n"
-            "Stages: collect -> pretrain -> evaluate BC -> PAC-ACT (3 seeds at once, validated) -> export the best\n"
-            "-> evaluate PAC-ACT -> report."
+            "examples:\n  pacact demo --out runs/demo      # Contour, ~30 min on 2 CPU cores; rerun to resume\n"
+            "  pacact demo --env MetalTouch-Diamond-v0 --out runs/diamond --results results\n"
+            "Stages: collect -> pretrain -> evaluate BC -> PAC-ACT (3 seeds at once, validated) -> export the final\n"
+            "models -> evaluate them (and each seed's best validated checkpoint, labelled) -> report."
         ),
     )
+    demo.add_argument("--env", default=defaults.env_id, help="MetalTouch-{Contour,Diamond,Cross}-v0")
     demo.add_argument("--out", default="runs/demo", help="run folder")
+    demo.add_argument("--results", default=None, metavar="DIR",
+                      help="also copy the report, summary.json and plots to DIR/<env id>/ (e.g. results)")
     demo.add_argument("--demonstrations", type=int, default=defaults.demonstrations)
     demo.add_argument("--pretrain-steps", type=int, default=defaults.pretrain_steps, help="default: the cpu preset's")
     demo.add_argument("--timesteps", type=int, default=defaults.pacact_timesteps,
@@ -238,7 +242,7 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--train-seeds", type=int, nargs="+", default=list(defaults.pacact_seeds),
                       help="PAC-ACT training seeds, trained at once (one process each)")
     demo.add_argument("--validation-freq", type=int, default=defaults.validation_freq,
-                      help="chunk steps between validation evaluations; the best validated checkpoint is reported")
+                      help="chunk steps between validation evaluations (learning curve, best_model.zip)")
     demo.add_argument("--validation-episodes", type=int, default=defaults.validation_episodes,
                       help="deterministic episodes per validation evaluation (seed 1000)")
     demo.set_defaults(func=_demo)

@@ -1,8 +1,9 @@
-"""`pacact demo`: the whole pipeline on Contour at CPU scale, ending with the paper's before/after table.
+"""`pacact demo`: the whole pipeline on one Metal Touch task at CPU scale, reporting PAC-ACT's *final* models.
 
-collect demonstrations -> pretrain ACT (cpu preset) -> evaluate BC -> post-train with PAC-ACT (cpu zoo
-preset) on three seeds at once, validating every few thousand chunks -> keep the best validated checkpoint
--> evaluate it (and each seed's best) on the test episodes -> report (markdown + plots + JSON).
+collect demonstrations -> pretrain ACT (cpu preset) -> evaluate BC -> post-train with PAC-ACT (cpu zoo preset)
+on three training seeds at once (the paper's 22, 32, 42), validating every 1,000 chunks -> export each seed's
+final model -> evaluate every final model (and, labelled, each seed's best validated checkpoint) on the test
+episodes -> report (markdown tables, learning curves, force plots, ``summary.json``).
 
 Every stage writes into the run folder and is skipped when its output is already there, so an interrupted
 demo resumes where it stopped (pretraining and PAC-ACT training also resume from their own checkpoints)::
@@ -10,19 +11,19 @@ demo resumes where it stopped (pretraining and PAC-ACT training also resume from
     runs/demo/
       dataset/            LeRobotDataset v3 (expert demonstrations)
       act/                LeRobot ACT checkpoint (behaviour cloning); act.training/ its resumable state
-      eval_bc.json        BC evaluation
+      eval_bc.json        BC on the test episodes
       logs/pac_ppo/<env>_s<seed>/   one PAC-ACT run per seed (config.yml, tb/, checkpoints/, eval/,
                           best_model.zip, final_model.zip)
-      eval_pacact_s<seed>.json      each seed's best_model.zip on the test episodes
-      eval_pacact.json    the chosen one (best validation success over all seeds)
-      act_pacact/         the chosen actor exported as a LeRobot ACT checkpoint
-      report/             report.md, results.json, force_distribution.png, force_safe_success.png
+      act_pacact_s<seed>/ each seed's final actor as a LeRobot ACT checkpoint
+      eval_final_s<seed>.json, eval_best_s<seed>.json   test evaluations of the final / best validated models
+      report/             report.md, summary.json, learning_curve.png, force_distribution.png, ...
 """
 
 from __future__ import annotations
 
 import json
 import multiprocessing
+import shutil
 import time
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
@@ -35,23 +36,25 @@ if TYPE_CHECKING:
     from .pretrain import PretrainPreset
 
 ZOO_CPU = Path(__file__).resolve().parent.parent / "zoo_configs" / "pac_ppo_cpu.yml"
+FINAL_WINDOW = 0.2  # the paper's ablation table: mean over the last 20% of the evaluations
 
 
 @dataclass
 class DemoConfig:
-    """The demo's embedded defaults (2 CPU cores, about 25 minutes)."""
+    """The demo's embedded defaults (2 CPU cores, about 30 minutes)."""
 
     env_id: str = "MetalTouch-Contour-v0"
-    demonstrations: int | None = None  # None: the pretrain preset's (cpu: 30, BC 78.7%; README, "The demo")
+    demonstrations: int | None = None  # None: the pretrain preset's (cpu: 30)
     expert_variability: float = 1.0
     pretrain_preset: str | PretrainPreset = "cpu"
     pretrain_steps: int | None = None  # None: the preset's
     pacact_timesteps: int | None = None  # chunk steps per seed; None: the zoo cpu section's n_timesteps
-    pacact_seeds: tuple[int, ...] = (0, 1, 2)  # the paper trains three seeds; here one process each, at once
+    pacact_seeds: tuple[int, ...] = (22, 32, 42)  # the paper's training seeds; one process each, at once
     eval_episodes: int = 50  # per evaluation seed
-    eval_seeds: tuple[int, ...] = (22, 32, 42)  # paper's seeds: the same 3 x 50 deterministic episodes for both
-    validation_freq: int = 2000  # chunk steps between validation evaluations (seed 1000, disjoint from eval_seeds)
-    validation_episodes: int = 50  # the best of them (step 0, the pretrained policy, included) is the one reported
+    eval_seeds: tuple[int, ...] = (22, 32, 42)  # paper's seeds: the same 3 x 50 deterministic episodes for all
+    validation_freq: int = 1000  # chunk steps between validation evaluations (seed 1000, disjoint from eval_seeds)
+    validation_episodes: int = 50
+    checkpoint_freq: int = 2000  # chunk steps between resumable checkpoints (~90 MB each)
     seed: int = 0  # demonstrations and pretraining
 
 
@@ -73,8 +76,8 @@ def _evaluate_one(args: tuple) -> dict:
     from .evaluation.rollout import evaluate
     from .evaluation.runners import SB3Runner
 
-    path, env_id, seeds, episodes = args
-    return evaluate(SB3Runner(path, name="PAC-ACT"), env_id, seeds=seeds, episodes=episodes, progress=False).to_dict()
+    path, name, env_id, seeds, episodes = args
+    return evaluate(SB3Runner(path, name=name), env_id, seeds=seeds, episodes=episodes, progress=False).to_dict()
 
 
 def _pool(workers: int) -> ProcessPoolExecutor:
@@ -110,34 +113,82 @@ def validation_history(run_dir: Path) -> np.ndarray:
     return np.load(run_dir / "eval" / "evaluations.npz")["history"]
 
 
-def choose_seed(run_dirs: dict[int, Path]) -> int:
-    """The seed whose best validation success is highest (first seed on ties): its best_model.zip is reported."""
-    return max(run_dirs, key=lambda seed: validation_history(run_dirs[seed])[:, 1].max())
+def final_window(history: np.ndarray, share: float = FINAL_WINDOW) -> float:
+    """Mean validation success over the last ``share`` of the evaluations (at least one; step 0 excluded)."""
+    trained = history[history[:, 0] > 0]
+    n = max(1, int(round(share * len(trained))))
+    return float(trained[-n:, 1].mean())
 
 
-def _selection_note(run_dirs: dict[int, Path], chosen: int, tests: dict[int, float], cfg: DemoConfig) -> str:
-    """Which PAC-ACT checkpoint the tables show, and the validation curves it was picked from."""
+def _success(result: dict) -> float:
+    return float(np.mean([e["success"] for e in result["episodes"]]))
+
+
+def summarize(env_id: str, bc: dict, finals: dict[int, dict], bests: dict[int, dict],
+              histories: dict[int, np.ndarray], timings: dict[str, float]) -> dict:
+    """``summary.json``: test success of BC and of every seed's final model (best validated beside, labelled),
+    the final-window validation mean ± std, the validation curves, and how the figures were made."""
+    from .evaluation.report import provenance
+
+    final = {seed: _success(r) for seed, r in finals.items()}
+    window = {seed: final_window(h) for seed, h in histories.items()}
+    return {
+        "env_id": env_id,
+        "episodes": len(bc["episodes"]),
+        "test_reset_seeds": sorted({e["seed"] // 10_000 for e in bc["episodes"]}),
+        "bc_success": _success(bc),
+        "final_success": final,
+        "final_success_mean": float(np.mean(list(final.values()))),
+        "final_success_std": float(np.std(list(final.values()))),
+        "best_validated_success": {seed: _success(r) for seed, r in bests.items()},
+        "final_window_validation_success": window,
+        "final_window_mean": float(np.mean(list(window.values()))),
+        "final_window_std": float(np.std(list(window.values()))),
+        "bc_validation_success": float(next(iter(histories.values()))[0, 1]),
+        "validation": {seed: h[:, :2].tolist() for seed, h in histories.items()},
+        "stage_seconds": {k: round(v, 1) for k, v in timings.items()},
+        **provenance(),
+    }
+
+
+def _notes(cfg: DemoConfig, summary: dict, demonstrations: int, preset_name: str, steps: int, total: int,
+           zoo_config: Path) -> str:
     from .train import VALIDATION_SEED
 
-    lines = [f"PAC-ACT: {len(run_dirs)} training seeds; every {cfg.validation_freq} chunk steps each was validated "
-             f"on {cfg.validation_episodes} deterministic episodes of seed {VALIDATION_SEED} (disjoint from the test "
-             f"seeds; step 0 is the pretrained policy) and kept its best as `best_model.zip`. The tables show "
-             f"seed {chosen}'s, the highest validation success; every seed's best on the test episodes:", ""]
-    for seed, run_dir in run_dirs.items():
-        history = validation_history(run_dir)
-        best = int(np.argmax(history[:, 1]))
-        curve = ", ".join(f"{int(step)}: {success:.0%}" for step, success, _ in history)
-        lines.append(f"- seed {seed}: test success {tests[seed]:.1%} (checkpoint at {int(history[best, 0])} chunk "
-                     f"steps); validation success by chunk step: {curve}")
+    final, best = summary["final_success"], summary["best_validated_success"]
+    lines = [
+        f"Set-up: {cfg.env_id}, {demonstrations} scripted-expert demonstrations (variability "
+        f"{cfg.expert_variability}), ACT pretrained with the `{preset_name}` preset ({steps} steps), PAC-ACT with "
+        f"`{Path(zoo_config).name}` ({total} chunk steps per seed, seeds {list(cfg.pacact_seeds)}); every policy "
+        f"evaluated on the same {summary['episodes']} deterministic test episodes (reset seeds seed·10⁴ + "
+        f"0..{cfg.eval_episodes - 1} for seeds {list(cfg.eval_seeds)}), limit 600 steps.",
+        "",
+        f"**Final models** (what `pacact train` leaves as `final_model.zip`): test success "
+        f"{summary['final_success_mean']:.1%} ± {summary['final_success_std']:.1%} over the training seeds "
+        f"(BC {summary['bc_success']:.1%}); per seed " + ", ".join(f"{s}: {v:.1%}" for s, v in final.items()) + ".",
+        f"Validation ({cfg.validation_episodes} deterministic episodes of seed {VALIDATION_SEED}, never a test "
+        f"episode, every {cfg.validation_freq} chunk steps; BC {summary['bc_validation_success']:.0%}): final-window "
+        f"mean (last {FINAL_WINDOW:.0%} of the evaluations) {summary['final_window_mean']:.1%} ± "
+        f"{summary['final_window_std']:.1%}.",
+        "Beside them, labelled, each seed's best validated checkpoint (`best_model.zip`, chosen on validation "
+        "episodes only) on the test episodes: " + ", ".join(f"{s}: {v:.1%}" for s, v in best.items()) + ".",
+        "",
+        "![learning curve](learning_curve.png)",
+        "",
+        f"Stage times this run (s): {json.dumps({k: round(v) for k, v in summary['stage_seconds'].items()})}",
+    ]
     return "\n".join(lines)
 
 
 def run_demo(out: str | Path = "runs/demo", config: DemoConfig | None = None, zoo_config: str | Path = ZOO_CPU,
-             progress: bool = True) -> Path:
-    """Run (or resume) the demo; return the path of the markdown report."""
+             progress: bool = True, results_dir: str | Path | None = None) -> Path:
+    """Run (or resume) the demo; return the path of the markdown report.
+
+    :param results_dir: also copy the small result files (report, summary, plots) to ``results_dir/<env id>/``.
+    """
     from pacact_envs.recording import record_dataset
 
-    from .evaluation.report import markdown_tables, write_report
+    from .evaluation.report import markdown_tables, plot_learning_curves, write_report
     from .evaluation.rollout import EvaluationResult, evaluate
     from .evaluation.runners import LeRobotACTRunner, SB3Runner
     from .pac_ppo import PACPPO
@@ -146,12 +197,13 @@ def run_demo(out: str | Path = "runs/demo", config: DemoConfig | None = None, zo
 
     cfg = config or DemoConfig()
     if cfg.validation_freq <= 0 or not cfg.pacact_seeds:
-        raise ValueError("the demo needs validation_freq > 0 and at least one PAC-ACT seed (it reports the best "
-                         "validated checkpoint)")
+        raise ValueError("the demo needs validation_freq > 0 and at least one PAC-ACT seed (it reports the "
+                         "validation curves)")
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     preset = get_preset(cfg.pretrain_preset)
-    timings: dict[str, float] = {}
+    timings_file = out / "timings.json"  # stage wall times, kept over resumed runs
+    timings: dict[str, float] = json.loads(timings_file.read_text()) if timings_file.exists() else {}
 
     def stage(name: str, done: bool, work) -> None:
         if done:
@@ -161,6 +213,7 @@ def run_demo(out: str | Path = "runs/demo", config: DemoConfig | None = None, zo
         start = time.perf_counter()
         work()
         timings[name] = time.perf_counter() - start
+        timings_file.write_text(json.dumps(timings, indent=2))
         print(f"[demo] {name}: {timings[name]:.0f} s")
 
     dataset, act_dir = out / "dataset", out / "act"
@@ -178,39 +231,49 @@ def run_demo(out: str | Path = "runs/demo", config: DemoConfig | None = None, zo
     run_dirs = {seed: out / "logs" / "pac_ppo" / f"{cfg.env_id}_s{seed}" for seed in cfg.pacact_seeds}
     total = int(cfg.pacact_timesteps or build_run(zoo_config, cfg.env_id, algo_cls=PACPPO).n_timesteps)
     train_kwargs = dict(env_id=cfg.env_id, conf=zoo_config, pretrained=act_dir, log_folder=out / "logs",
-                        n_timesteps=total, save_freq=cfg.validation_freq, eval_freq=cfg.validation_freq,
+                        n_timesteps=total, save_freq=cfg.checkpoint_freq, eval_freq=cfg.validation_freq,
                         eval_episodes=cfg.validation_episodes)
     stage("PAC-ACT training", all((d / "final_model.zip").exists() for d in run_dirs.values()),
           lambda: train_seeds(run_dirs, train_kwargs, total, progress))
-    chosen = choose_seed(run_dirs)
-    stage("export", (out / "act_pacact").exists(),
-          lambda: SB3Runner(run_dirs[chosen] / "best_model.zip").model.export_lerobot(out / "act_pacact"))
+
+    def export() -> None:
+        for seed, run_dir in run_dirs.items():
+            SB3Runner(run_dir / "final_model.zip").model.export_lerobot(out / f"act_pacact_s{seed}")
+
+    stage("export", all((out / f"act_pacact_s{seed}").exists() for seed in run_dirs), export)
 
     def evaluate_seeds() -> None:
-        jobs = [(str(d / "best_model.zip"), cfg.env_id, list(cfg.eval_seeds), cfg.eval_episodes)
-                for d in run_dirs.values()]
-        with _pool(len(jobs)) as pool:
-            for seed, result in zip(run_dirs, pool.map(_evaluate_one, jobs), strict=True):
-                (out / f"eval_pacact_s{seed}.json").write_text(json.dumps(result))
-        (out / "eval_pacact.json").write_text((out / f"eval_pacact_s{chosen}.json").read_text())
+        jobs = [(str(run_dirs[seed] / f"{kind}_model.zip"), f"PAC-ACT s{seed} {kind}", cfg.env_id,
+                 list(cfg.eval_seeds), cfg.eval_episodes) for kind in ("final", "best") for seed in run_dirs]
+        with _pool(min(len(jobs), 3)) as pool:
+            for job, result in zip(jobs, pool.map(_evaluate_one, jobs), strict=True):
+                seed, kind = job[1].split()[1][1:], job[1].split()[2]
+                (out / f"eval_{kind}_s{seed}.json").write_text(json.dumps(result))
 
-    stage("evaluate PAC-ACT", (out / "eval_pacact.json").exists(), evaluate_seeds)
+    stage("evaluate PAC-ACT", all((out / f"eval_{kind}_s{seed}.json").exists()
+                                  for kind in ("final", "best") for seed in run_dirs), evaluate_seeds)
 
-    results = [EvaluationResult.from_dict(json.loads((out / name).read_text()))
-               for name in ("eval_bc.json", "eval_pacact.json")]
-    tests = {seed: float(np.mean([e["success"] for e in json.loads((out / f"eval_pacact_s{seed}.json").read_text())
-                                  ["episodes"]])) for seed in run_dirs}
-    (out / "timings.json").write_text(json.dumps(timings, indent=2))
-    notes = (
-        f"Set-up: {cfg.env_id}, {demonstrations} scripted-expert demonstrations (variability "
-        f"{cfg.expert_variability}), ACT pretrained with the `{preset.name}` preset "
-        f"({cfg.pretrain_steps or preset.steps} steps, inputs: joints + part position), PAC-ACT with "
-        f"`{Path(zoo_config).name}` ({total} chunk steps per seed); both evaluated on the same {cfg.eval_episodes} "
-        f"deterministic episodes for each of the seeds {list(cfg.eval_seeds)} (reset seeds seed·10⁴ + "
-        f"0..{cfg.eval_episodes - 1}), limit 600 steps.\n\n{_selection_note(run_dirs, chosen, tests, cfg)}\n\n"
-        f"Stage times this run (s): {json.dumps({k: round(v) for k, v in timings.items()})}"
-    )
-    report = write_report(results, out / "report", notes=notes)
+    load = lambda name: json.loads((out / name).read_text())  # noqa: E731
+    bc = load("eval_bc.json")
+    finals = {seed: load(f"eval_final_s{seed}.json") for seed in run_dirs}
+    bests = {seed: load(f"eval_best_s{seed}.json") for seed in run_dirs}
+    histories = {seed: validation_history(d) for seed, d in run_dirs.items()}
+    summary = summarize(cfg.env_id, bc, finals, bests, histories, timings)
+    report_dir = out / "report"
+    report_dir.mkdir(parents=True, exist_ok=True)
+    (report_dir / "summary.json").write_text(json.dumps(summary, indent=2))
+    plot_learning_curves(histories, summary["bc_validation_success"], report_dir / "learning_curve.png",
+                         title=f"{cfg.env_id}: validation success of PAC-ACT (cpu preset)")
+    results = [EvaluationResult.from_dict(r) for r in (bc, *finals.values())]
+    notes = _notes(cfg, summary, demonstrations, preset.name, cfg.pretrain_steps or preset.steps, total, zoo_config)
+    report = write_report(results, report_dir, notes=notes)
     print(markdown_tables(results))
+    if results_dir is not None:
+        target = Path(results_dir) / cfg.env_id
+        target.mkdir(parents=True, exist_ok=True)
+        for path in report_dir.iterdir():
+            if path.suffix in (".md", ".json", ".png") and path.name != "results.json":
+                shutil.copy2(path, target / path.name)
+        print(f"[demo] results copied to {target}")
     print(f"[demo] report: {report}")
     return report

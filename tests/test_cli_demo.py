@@ -10,7 +10,7 @@ from lerobot.policies.act.modeling_act import ACTPolicy
 
 import pacact_sb3  # noqa: F401
 from pacact_sb3.cli import main
-from pacact_sb3.demo import DemoConfig, choose_seed, run_demo
+from pacact_sb3.demo import DemoConfig, final_window, run_demo
 from pacact_sb3.pretrain import get_preset
 
 torch.set_num_threads(1)
@@ -42,26 +42,34 @@ def demo_run(tmp_path_factory):
     config = DemoConfig(demonstrations=2, pretrain_preset=replace(get_preset("tiny"), images=False),
                         eval_episodes=2, eval_seeds=(42,), pacact_seeds=(0, 1),
                         validation_freq=8, validation_episodes=1)
-    report = run_demo(root / "run", config, zoo_config=zoo, progress=False)
+    report = run_demo(root / "run", config, zoo_config=zoo, progress=False, results_dir=root / "results")
     return root, report, config, zoo
 
 
-def test_demo_writes_the_before_after_report(demo_run):
+def test_demo_reports_every_seeds_final_model(demo_run):
     root, report, _, _ = demo_run
     run = root / "run"
     text = report.read_text()
-    assert "ACT (BC)" in text and "PAC-ACT" in text
+    assert "ACT (BC)" in text and "PAC-ACT s0 final" in text and "PAC-ACT s1 final" in text
     assert "Success (4 regions)" in text and "Ratio of episodes with force > 60N" in text
-    assert "highest validation success" in text and "- seed 1: test success" in text
-    chosen = choose_seed({seed: run / "logs" / "pac_ppo" / f"{ENV_ID}_s{seed}" for seed in (0, 1)})
-    assert (run / "eval_pacact.json").read_text() == (run / f"eval_pacact_s{chosen}.json").read_text()
+    assert "**Final models**" in text and "best validated checkpoint" in text
+    summary = json.loads((report.parent / "summary.json").read_text())
+    assert summary["episodes"] == 2 and set(summary["final_success"]) == {"0", "1"}
+    for seed in ("0", "1"):
+        final = json.loads((run / f"eval_final_s{seed}.json").read_text())
+        assert summary["final_success"][seed] == np.mean([e["success"] for e in final["episodes"]])
+        assert len(summary["validation"][seed]) == 3  # steps 0, 8, 16
+    assert summary["commit"] and summary["machine"]["cpu_cores"] >= 1 and summary["env_id"] == ENV_ID
     results = json.loads((report.parent / "results.json").read_text())
-    assert set(results) == {"ACT (BC)", "PAC-ACT"}
-    bc, rl = results["ACT (BC)"], results["PAC-ACT"]
-    # Same deterministic episodes for both methods.
-    assert [e["seed"] for e in bc["per_episode"]] == [e["seed"] for e in rl["per_episode"]]
+    assert set(results) == {"ACT (BC)", "PAC-ACT s0 final", "PAC-ACT s1 final"}
+    # Same deterministic episodes for every policy.
+    seeds = [[e["seed"] for e in r["per_episode"]] for r in results.values()]
+    assert all(s == seeds[0] for s in seeds)
+    assert (report.parent / "learning_curve.png").stat().st_size > 1000
     assert (report.parent / "force_distribution.png").stat().st_size > 1000
-    assert ACTPolicy.from_pretrained(run / "act_pacact").config.n_action_steps == 8
+    assert ACTPolicy.from_pretrained(run / "act_pacact_s1").config.n_action_steps == 8
+    copied = root / "results" / ENV_ID
+    assert {p.name for p in copied.iterdir()} >= {"report.md", "summary.json", "learning_curve.png"}
 
 
 def test_demo_resumes_by_skipping_finished_stages(demo_run, capsys):
@@ -121,11 +129,8 @@ def test_eval_writes_videos(demo_run, tmp_path):
         assert sum(1 for _ in container.decode(video=0)) == 12  # one frame per control step
 
 
-def test_choose_seed_takes_the_best_validation_success(tmp_path):
-    runs = {}
-    for seed, successes in {0: [0.7, 0.8, 0.75], 1: [0.7, 0.9, 0.6], 2: [0.7, 0.9, 0.9]}.items():
-        runs[seed] = tmp_path / f"s{seed}"
-        (runs[seed] / "eval").mkdir(parents=True)
-        history = np.array([[step, success, 100.0] for step, success in zip((0, 8, 16), successes, strict=True)])
-        np.savez(runs[seed] / "eval" / "evaluations.npz", history=history)
-    assert choose_seed(runs) == 1  # 0.9 first reached by seed 1; seed 2 ties it later in the order
+def test_final_window_is_the_mean_of_the_last_fifth_of_trained_evaluations():
+    successes = [0.6, 0.7, 0.8, 0.8, 0.9, 0.9, 0.9, 0.9, 0.9, 1.0, 0.8]
+    history = np.array([[1000 * i, success, 0.0] for i, success in enumerate(successes)])
+    assert final_window(history) == pytest.approx((1.0 + 0.8) / 2)  # 10 trained evaluations -> the last 2
+    assert final_window(history[:2]) == pytest.approx(0.7)  # at least one

@@ -105,6 +105,58 @@ def plot_forces(results: list[EvaluationResult], out_dir: Path) -> list[Path]:
     return [distribution, efficiency]
 
 
+def plot_learning_curves(histories: dict[int, np.ndarray], bc_success: float, path: Path, title: str = "",
+                         threshold: float = 0.95) -> Path:
+    """The paper's convergence figure: validation success against chunk steps for each training seed, their
+    mean ± std band, BC as a dashed line and the 95% threshold.
+
+    :param histories: per training seed, rows (chunk step, success rate, ...) of its validation evaluations.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for seed, history in histories.items():
+        ax.plot(history[:, 0], 100 * history[:, 1], "-", alpha=0.5, lw=1, label=f"seed {seed}")
+    steps = [h[:, 0] for h in histories.values()]
+    if all(len(s) == len(steps[0]) and np.array_equal(s, steps[0]) for s in steps):
+        success = 100 * np.stack([h[:, 1] for h in histories.values()])
+        mean, std = success.mean(0), success.std(0)
+        ax.plot(steps[0], mean, "k-", lw=2, label="mean")
+        ax.fill_between(steps[0], mean - std, mean + std, color="k", alpha=0.15, label="± std")
+    ax.axhline(100 * bc_success, color="tab:gray", ls="--", label="ACT (BC)")
+    ax.axhline(100 * threshold, color="tab:red", ls=":", label=f"{threshold:.0%}")
+    ax.set(xlabel="chunk steps", ylabel="validation success (%)", ylim=(0, 102), title=title)
+    ax.legend(loc="lower right", fontsize=8)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def provenance() -> dict:
+    """How a result was made: the command, the git commit, the machine and the date."""
+    import os
+    import subprocess
+    import sys
+    from datetime import UTC, datetime
+
+    try:
+        commit = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, check=True,
+                                cwd=Path(__file__).parent).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        commit = None
+    import torch
+
+    gpu = torch.cuda.get_device_name(0) if torch.cuda.is_available() else None
+    return {"command": " ".join([Path(sys.argv[0]).name, *sys.argv[1:]]), "commit": commit,
+            "machine": {"cpu_cores": os.cpu_count(), "gpu": gpu},
+            "date": datetime.now(UTC).isoformat(timespec="seconds")}
+
+
 def write_report(results: list[EvaluationResult], out_dir: str | Path, notes: str = "") -> Path:
     """Write results.json, report.md and the plots under ``out_dir``; return the report's path."""
     out_dir = Path(out_dir)
