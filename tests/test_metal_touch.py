@@ -397,3 +397,30 @@ def test_render_observations_off_keeps_last_frame() -> None:
         assert not np.array_equal(obs["observation.images.wrist"], obs0["observation.images.wrist"])
     finally:
         env.close()
+
+
+@pytest.mark.parametrize("visual_meshes", [False, True])
+def test_front_camera_shows_the_scene_with_either_arm_rendering(visual_meshes: bool) -> None:
+    """A segmentation render of the front camera finds the table, the platform, the part and every ring region
+    with both arm renderings; the arm is drawn with its visual meshes (group 1) or its collision meshes
+    (group 3), never both."""
+    from pacact_envs.metal_touch.scene import ARM_COLLISION_GROUP, ARM_VISUAL_GROUP
+
+    env = MetalTouchEnv(cameras=("front",), image_size=96, visual_meshes=visual_meshes)
+    env.reset(seed=0)
+    renderer = mujoco.Renderer(env.model, 96, 96)
+    try:
+        renderer.enable_segmentation_rendering()
+        renderer.update_scene(env.data, camera="front", scene_option=env._scene_option)
+        visible = set(np.unique(renderer.render()[..., 0])) - {-1}
+    finally:
+        renderer.close()
+        env.close()
+    names = {env.model.geom(i).name for i in visible}
+    assert {"table", "platform", "metal"} <= names
+    assert {region for region in REGION_NAMES if any(n.startswith(f"ring_{region}_") for n in names)} == set(
+        REGION_NAMES)
+    groups = {int(env.model.geom_group[i]) for i in visible}
+    shown, hidden = (ARM_VISUAL_GROUP, ARM_COLLISION_GROUP) if visual_meshes else (ARM_COLLISION_GROUP,
+                                                                                  ARM_VISUAL_GROUP)
+    assert shown in groups and hidden not in groups

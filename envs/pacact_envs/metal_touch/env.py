@@ -129,7 +129,8 @@ class MetalTouchEnv(gym.Env):
         self.render_observations = True
         self._renderer: mujoco.Renderer | None = None
         self._scene_option = mujoco.MjvOption()
-        self._scene_option.geomgroup[:3] = (0, 1, 1) if visual_meshes else (1, 0, 1)
+        # the scene (group 0) always; the arm as robosuite's visual meshes (1) or its collision meshes (3)
+        self._scene_option.geomgroup[:4] = (1, 1, 0, 0) if visual_meshes else (1, 0, 0, 1)
 
         obs_spaces: dict[str, spaces.Space] = {
             "observation.state": spaces.Box(*JOINT_RANGE, shape=(6,), dtype=np.float32),

@@ -36,6 +36,9 @@ CAMERA_NAMES = ("front", "wrist")
 
 # Collision bits: the probe touches the part, platform and table; the arm's links touch the table only.
 _PROBE_BIT, _ARM_BIT = 1, 2
+# Geom groups: 0 the scene (table, platform, part, ring) and the probe, 1 robosuite's detailed arm meshes,
+# 3 the arm's collision meshes (the cheap stand-in for 1). A renderer shows 0 and one of 1 / 3.
+ARM_VISUAL_GROUP, ARM_COLLISION_GROUP = 1, 3
 
 
 @dataclass(frozen=True)
@@ -96,6 +99,7 @@ def build_spec(geometry: SceneGeometry, offscreen_size: int, timestep: float) ->
     for geom in spec.geoms:
         if geom.contype or geom.conaffinity:
             geom.contype, geom.conaffinity = _ARM_BIT, 0
+            geom.group = ARM_COLLISION_GROUP
 
     _add_probe(spec, geometry)
     _add_world(spec, geometry)
