@@ -52,10 +52,10 @@ def expert_actions(env_id: str) -> list[np.ndarray]:
 
 
 def run(env_id: str, actions: list[np.ndarray], steps: int, cameras: tuple[str, ...], image_size: int,
-        render_every: int, profile: cProfile.Profile | None = None) -> tuple[float, float]:
+        render_every: int, profile: cProfile.Profile | None = None, visual_meshes: bool = False) -> tuple[float, float]:
     """Mean control steps/s over ``steps`` env.step calls (resets excluded): by wall clock and by this
     process's CPU time (the latter is robust to other processes competing for the core)."""
-    env = gym.make(env_id, cameras=cameras, image_size=image_size).unwrapped
+    env = gym.make(env_id, cameras=cameras, image_size=image_size, visual_meshes=visual_meshes).unwrapped
     env.reset(seed=SEED)
     for action in actions[:5]:  # warm-up: renderer/GL context creation is a one-off cost
         env.step(action)
@@ -120,6 +120,8 @@ def main() -> None:
         ("mj_step only (no env code)", "-", raw_physics_rate(args.env, actions, args.steps)),
         ("physics only (cameras=())", "-", run(args.env, actions, args.steps, (), size, 1, profile)),
         ("both cameras, every step", f"{size}", run(args.env, actions, args.steps, both, size, 1)),
+        ("both cameras, every step, visual_meshes=True", f"{size}",
+         run(args.env, actions, args.steps, both, size, 1, visual_meshes=True)),
         (f"both cameras, every {args.chunk}th step", f"{size}",
          run(args.env, actions, args.steps, both, size, args.chunk)),
     ]

@@ -17,7 +17,8 @@ MetalTouch-Contour-v0: &metal_touch
   vf_coef: 0.5                    # SB3 default (paper: c_v, value not given)
   learning_rate: !!float 1e-6     # paper: actor lr 1e-6 (critic lr = 10 x: policy_kwargs critic_lr_scale)
   beta1: 3.0                      # paper: KL(pi_old || pi_theta) weight
-  beta2: 2.0                      # paper: baseline-penalty weight
+  beta2: 2.0                      # paper: baseline-penalty weight (d in rad^2: penalty_space env, the default)
+  cut_short: executed             # chunk-level MDP: a chunk cut short is scored over its executed actions (default)
   env_wrapper:
     - pacact_sb3.ChunkStepWrapper:
         chunk_size: 8             # paper: c = 8 (pretrained c0 = 10)

@@ -1,13 +1,12 @@
 # PAC-ACT hyperparameters, CPU preset (2 cores), in rl-baselines3-zoo's format. Run with:
 #   pacact train --algo pac_ppo --env MetalTouch-Contour-v0 -conf zoo_configs/pac_ppo_cpu.yml --pretrained CKPT -f logs/
 # It pairs with `pacact pretrain --preset cpu` (state-only ACT: joints + the part's position, no cameras).
-# What differs from the paper (zoo_configs/pac_ppo.yml) and why is noted on each line. At this budget single runs
-# vary a lot between seeds (README, "Tuning PAC-ACT at CPU scale"): train several seeds and keep the best validated
-# checkpoint (`pacact train --eval-freq`, best_model.zip), as `pacact demo` does with three.
+# What differs from the paper (zoo_configs/pac_ppo.yml) and why is noted on each line; the measurements behind the
+# Metal Touch values are in README, "Why post-training did not converge" (results/diagnosis/).
 
 MetalTouch-Contour-v0: &metal_touch
   n_envs: 4                       # paper 16: 2 cores
-  n_timesteps: !!float 1.2e4      # 1.2e4 chunks x 10 = 1.2e5 control steps (paper ~3.2e5); gains peaked at 4e3-8e3
+  n_timesteps: !!float 1.2e4      # 1.2e4 chunks x 10 = 1.2e5 control steps (paper ~3.2e5); ~35 min for 3 seeds at once
   policy: 'ACTPolicy'
   n_steps: 64                     # one 512-step episode per env per rollout, as in the paper preset
   batch_size: 32                  # paper
@@ -26,10 +25,12 @@ MetalTouch-Contour-v0: &metal_touch
   env_kwargs:
     cameras: []                   # state-only variant (the cpu pretrain preset)
     environment_state: true
-  normalize_values: true          # not in the paper: standardised value targets (README, "Why post-training ...")
+  normalize_values: true          # not in the paper: standardised value targets (PopArt-preserving)
   cut_short: executed             # the chunk-level MDP's meaning (the default): only executed actions in log pi
-  policy_kwargs: "dict(log_std_init=-2.5, noise_space='normalized', critic_lr_scale=10.0)"  # sigma in the
-                                  # checkpoint's normalised action units (README, "Why post-training ...")
+  # sigma in the checkpoint's normalised action units (x the demonstrations' action std per joint), not rad:
+  # env-unit log sigma -5.0 put 11x its demonstrated spread of noise on wrist_2 and force spikes in 96% of
+  # stochastic episodes (return variance 96% force penalty); normalised -2.5 keeps rollouts near the BC policy
+  policy_kwargs: "dict(log_std_init=-2.5, noise_space='normalized', critic_lr_scale=10.0)"
 
 MetalTouch-Diamond-v0:
   <<: *metal_touch
