@@ -55,10 +55,12 @@ def test_repo_configs_parse_for_every_env():
         for env_id in ("MetalTouch-Contour-v0", "MetalTouch-Diamond-v0", "MetalTouch-Cross-v0"):
             run = build_run(REPO_CONFIGS / name, env_id, algo_cls=PACPPO)
             paper = name == "pac_ppo.yml"
-            chunk, log_std, lr = (8, -5.5, 1e-6) if paper else (10, -5.0, 2e-6)  # cpu: c = c0, see the file
+            chunk, log_std, lr = (8, -5.5, 1e-6) if paper else (10, -2.5, 2e-6)  # cpu: c = c0, see the file
             assert run.wrapper_specs == [("pacact_sb3.ChunkStepWrapper", {"chunk_size": chunk})]
             assert run.algo_kwargs["beta1"] == 3.0 and run.algo_kwargs["beta2"] == 2.0
             assert run.policy_kwargs["log_std_init"] == log_std
+            assert run.policy_kwargs.get("noise_space", "env") == ("env" if paper else "normalized")
+            assert run.algo_kwargs.get("normalize_values", False) is not paper
             assert run.algo_kwargs["learning_rate"](1.0) == pytest.approx(lr)
     paper = build_run(REPO_CONFIGS / "pac_ppo.yml", ENV_ID, algo_cls=PACPPO)
     assert paper.n_envs == 16 and paper.env_kwargs["image_size"] == 512
