@@ -22,7 +22,6 @@ def _collect(args: argparse.Namespace) -> int:
         environment_state=args.environment_state,
         overwrite=args.overwrite,
         cameras=args.cameras,
-        progress_state=args.progress_state,
     )
     print(summary)
     return 0
@@ -130,9 +129,6 @@ def build_parser() -> argparse.ArgumentParser:
     collect.add_argument("--environment-state", action="store_true",
                          help="also record observation.environment_state (Metal Touch: the part's position; "
                               "Square Assembly: the nut's pose)")
-    collect.add_argument("--progress-state", action="store_true",
-                         help="Metal Touch, with --environment-state: append the regions' touched flags (for "
-                              "state-only policies on Diamond and Cross, whose states repeat)")
     collect.add_argument("--cameras", nargs="*", default=None, metavar="NAME",
                          help="cameras to record (default: all of the env's; Metal Touch front wrist, Square "
                               "Assembly agentview eye_in_hand); the flag with no name records none (state-only)")

@@ -37,16 +37,12 @@ MetalTouch-Diamond-v0:
   env_kwargs:
     cameras: []
     environment_state: true
-    progress_state: true          # not in the paper: the touched regions appended to the state. Diamond revisits
-                                  # the hover point above each stop with a different next action; state-only BC
-                                  # without it: 0% success (30-100 demos, 300-2,000 steps, measured)
 
 MetalTouch-Cross-v0:
   <<: *metal_touch
   env_kwargs:
     cameras: []
     environment_state: true
-    progress_state: true          # not in the paper: Cross revisits the centre (state-only BC without it: 0%)
 
 # Square Assembly (robosuite NutAssemblySquare, OSC delta actions at 20 Hz, 500-step horizon), state-only:
 # pairs with `pacact pretrain --preset square_cpu` on a dataset recorded with cameras=() and the nut pose.

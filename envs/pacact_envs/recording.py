@@ -25,7 +25,7 @@ import numpy as np
 
 # The package sets MUJOCO_GL before MuJoCo loads.
 from . import EVAL_EPISODE_STEPS, METAL_TOUCH_IDS, SQUARE_ASSEMBLY_ID, SQUARE_EPISODE_STEPS
-from .metal_touch.scene import CAMERA_NAMES, JOINT_NAMES, REGION_NAMES
+from .metal_touch.scene import CAMERA_NAMES, JOINT_NAMES
 from .square_assembly.env import CAMERA_NAMES as SQUARE_CAMERA_NAMES
 
 FPS = 10  # the env's control rate (Hz)
@@ -98,14 +98,13 @@ class RecordingSummary:
 
 
 def dataset_features(
-    cameras: tuple[str, ...], image_size: int, environment_state: bool, progress_state: bool = False
+    cameras: tuple[str, ...], image_size: int, environment_state: bool
 ) -> dict[str, dict[str, Any]]:
     """LeRobot feature spec of a Metal Touch recording (user features only; LeRobot adds the indices).
 
     :param cameras: recorded cameras, stored as videos.
     :param image_size: square image side in pixels.
     :param environment_state: include ``observation.environment_state`` (the part's position).
-    :param progress_state: append the regions' touched flags to it (``MetalTouchEnv(progress_state=True)``).
     """
     features: dict[str, dict[str, Any]] = {
         "observation.state": {"dtype": "float32", "shape": (6,), "names": list(JOINT_NAMES)},
@@ -117,8 +116,11 @@ def dataset_features(
             "names": ["height", "width", "channels"],
         }
     if environment_state:
-        names = ["x", "y", "z"] + [f"touched_{region}" for region in REGION_NAMES] * progress_state
-        features["observation.environment_state"] = {"dtype": "float32", "shape": (len(names),), "names": names}
+        features["observation.environment_state"] = {
+            "dtype": "float32",
+            "shape": (3,),
+            "names": ["x", "y", "z"],
+        }
     features["observation.force"] = {"dtype": "float32", "shape": (6,), "names": list(FORCE_NAMES)}
     features["action"] = {"dtype": "float32", "shape": (6,), "names": list(JOINT_NAMES)}
     return features
@@ -174,7 +176,6 @@ def record_dataset(
     overwrite: bool = False,
     max_steps: int | None = None,
     cameras: tuple[str, ...] | list[str] | None = None,
-    progress_state: bool = False,
 ) -> RecordingSummary:
     """Collect successful scripted-expert episodes of a Metal Touch task or Square Assembly into a LeRobotDataset v3.
 
@@ -197,8 +198,6 @@ def record_dataset(
         Metal Touch (the evaluation limit), 500 for Square Assembly (its horizon).
     :param cameras: recorded cameras (default: all of ``("front", "wrist")``, Square Assembly
         ``("agentview", "eye_in_hand")``; ``()`` for none).
-    :param progress_state: Metal Touch: append the regions' touched flags to the environment state
-        (``MetalTouchEnv(progress_state=True)``; needs ``environment_state``).
     :return: a :class:`RecordingSummary`.
     :raises ValueError: on an unknown env id, ``episodes < 1`` or ``max_steps < 1``.
     :raises FileExistsError: if ``root`` exists and ``overwrite`` is False.
@@ -219,8 +218,6 @@ def record_dataset(
     unknown = [c for c in cameras if c not in known_cameras]
     if unknown:
         raise ValueError(f"unknown camera(s) {unknown}; {env_id} has {list(known_cameras)}")
-    if progress_state and (square or not environment_state):
-        raise ValueError("progress_state needs a Metal Touch env and environment_state=True")
     root = Path(root).expanduser().absolute()
     repo_id = repo_id or f"local/{env_id}"
     _check_root(root, overwrite)
@@ -238,7 +235,7 @@ def record_dataset(
     expert_class = SquareAssemblyExpert if square else MetalTouchExpert
     fps, robot_type = (SQUARE_FPS, SQUARE_ROBOT_TYPE) if square else (FPS, ROBOT_TYPE)
     start = time.perf_counter()
-    features = None if square else dataset_features(cameras, image_size, environment_state, progress_state)
+    features = None if square else dataset_features(cameras, image_size, environment_state)
     max_attempts = 2 * int(episodes) + 10
     kept_seeds: list[int] = []
     frames_total = attempts = 0
@@ -255,7 +252,6 @@ def record_dataset(
             cameras=cameras,
             image_size=image_size,
             environment_state=environment_state,
-            **({"progress_state": True} if progress_state else {}),
         )
         if square:
             features = env_features(env)
