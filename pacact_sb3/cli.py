@@ -22,6 +22,7 @@ def _collect(args: argparse.Namespace) -> int:
         environment_state=args.environment_state,
         overwrite=args.overwrite,
         cameras=args.cameras,
+        visual_meshes=args.visual_meshes,
     )
     print(summary)
     return 0
@@ -129,6 +130,9 @@ def build_parser() -> argparse.ArgumentParser:
     collect.add_argument("--environment-state", action="store_true",
                          help="also record observation.environment_state (Metal Touch: the part's position; "
                               "Square Assembly: the nut's pose)")
+    collect.add_argument("--visual-meshes", action="store_true",
+                         help="render the arm with robosuite's detailed meshes (what zoo_configs/pac_ppo.yml "
+                              "post-trains with); recorded with the dataset and checked at `pacact train`")
     collect.add_argument("--cameras", nargs="*", default=None, metavar="NAME",
                          help="cameras to record (default: all of the env's; Metal Touch front wrist, Square "
                               "Assembly agentview eye_in_hand); the flag with no name records none (state-only)")

@@ -9,6 +9,7 @@ into the batch LeRobot's processors expect, once, for every consumer. A checkpoi
 
 from __future__ import annotations
 
+import json
 import os
 import shutil
 import tempfile
@@ -124,6 +125,43 @@ def env_kwargs_from_features(input_features: Mapping[str, PolicyFeature]) -> dic
             raise ValueError(f"Metal Touch renders square images; the policy expects {size}")
         kwargs["image_size"] = int(size[0])
     return kwargs
+
+
+def rendering_settings(folder: str | os.PathLike) -> dict[str, bool]:
+    """How the frames of a dataset (its ``meta/``) or of a checkpoint's training data were rendered:
+    ``{"visual_meshes": bool}``; the envs' default (False) when the folder does not say (e.g. a checkpoint
+    from LeRobot's own trainer)."""
+    from pacact_envs.recording import RENDERING_FILE
+
+    folder = Path(folder)
+    for path in (folder / RENDERING_FILE, folder / "meta" / RENDERING_FILE):
+        if path.exists():
+            return {"visual_meshes": bool(json.loads(path.read_text())["visual_meshes"])}
+    return {"visual_meshes": False}
+
+
+def checkpoint_env_kwargs(input_features: Mapping[str, PolicyFeature], folder: str | os.PathLike | None) -> dict:
+    """Env constructor arguments for a checkpoint: :func:`env_kwargs_from_features` plus, for a vision policy,
+    the rendering its dataset was recorded with (:func:`rendering_settings`)."""
+    kwargs = env_kwargs_from_features(input_features)
+    if kwargs["cameras"] and folder is not None:
+        kwargs.update(rendering_settings(folder))
+    return kwargs
+
+
+def check_rendering(checkpoint: str | os.PathLike, env_kwargs: Mapping[str, Any]) -> None:
+    """Refuse to post-train a vision policy on frames rendered unlike those it was pretrained on.
+
+    :raises ValueError: naming ``visual_meshes`` and both values.
+    """
+    config = json.loads((Path(checkpoint) / "config.json").read_text())
+    if not any(key.startswith(OBS_IMAGES_PREFIX) for key in config.get("input_features", {})):
+        return
+    want, got = rendering_settings(checkpoint)["visual_meshes"], bool(env_kwargs.get("visual_meshes", False))
+    if want != got:
+        raise ValueError(f"{checkpoint} was pretrained on frames rendered with visual_meshes={want}, but the env "
+                         f"would render visual_meshes={got}: set env_kwargs visual_meshes: {want}, or pretrain on "
+                         f"a dataset recorded with visual_meshes={got} (`pacact collect --visual-meshes`)")
 
 
 def _env_feature_shapes(env: gym.Env) -> dict[str, tuple[int, ...]]:

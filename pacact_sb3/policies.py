@@ -17,6 +17,7 @@ ACT's weights (``_build`` is replaced); only the new value head gets it. Dropout
 
 from __future__ import annotations
 
+import json
 import os
 from collections.abc import Mapping
 from typing import Any
@@ -212,12 +213,16 @@ class ACTActorCriticPolicy(ActorCriticPolicy):
         import dataclasses
 
         from lerobot.policies.act.modeling_act import ACTPolicy
+        from pacact_envs.recording import RENDERING_FILE
 
-        from .lerobot_bridge import save_act_checkpoint
+        from .lerobot_bridge import rendering_settings, save_act_checkpoint
 
         config = dataclasses.replace(self.lerobot_config, use_vae=False, n_action_steps=self.chunk_size,
                                      temporal_ensemble_coeff=None, pretrained_backbone_weights=None)
         policy = ACTPolicy(config)
         state = {k: v for k, v in self.actor.act.state_dict().items() if not k.startswith("vae_encoder")}
         policy.model.load_state_dict(state, strict=True)
-        return save_act_checkpoint(policy, self.preprocessor, self.postprocessor, out_dir, overwrite=overwrite)
+        rendering = {} if self.pretrained_path is None else {
+            RENDERING_FILE: json.dumps(rendering_settings(self.pretrained_path))}
+        return save_act_checkpoint(policy, self.preprocessor, self.postprocessor, out_dir, overwrite=overwrite,
+                                   extra_files=rendering)

@@ -23,11 +23,13 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import torch
+from pacact_envs.recording import RENDERING_FILE
 
 from .lerobot_bridge import (
     check_dataset_matches_env,
     load_act_checkpoint,
     policy_features_from_dataset,
+    rendering_settings,
     save_act_checkpoint,
 )
 
@@ -383,7 +385,8 @@ def pretrain(
         postprocessor,
         out_dir,
         overwrite=overwrite,
-        extra_files={"pretrain_info.json": json.dumps(info, indent=2)},
+        extra_files={"pretrain_info.json": json.dumps(info, indent=2),
+                     RENDERING_FILE: json.dumps(rendering_settings(dataset_root))},
     )
 
 

@@ -27,6 +27,7 @@ from stable_baselines3.common.env_util import make_vec_env
 from .evaluation.metrics import force_safety_stats, task_metrics
 from .evaluation.rollout import evaluate
 from .evaluation.runners import SB3Runner
+from .lerobot_bridge import check_rendering
 from .pac_ppo import PACPPO
 from .zoo import build_run
 
@@ -134,6 +135,7 @@ def train(
     if pretrained is not None:
         if not (Path(pretrained) / "config.json").exists():
             raise FileNotFoundError(f"--pretrained {pretrained}: no LeRobot checkpoint (config.json) there")
+        check_rendering(pretrained, run.env_kwargs)
         run.policy_kwargs["pretrained_path"] = str(pretrained)
     if "pretrained_path" not in run.policy_kwargs and "act_config" not in run.policy_kwargs:
         raise ValueError(f"{conf} [{env_id}]: no pretrained ACT: pass --pretrained CKPT or set policy_kwargs "

@@ -13,6 +13,7 @@ recorded as data, not meant as a policy input) and the action the expert took fr
 from __future__ import annotations
 
 import contextlib
+import json
 import os
 import shutil
 import tempfile
@@ -29,6 +30,9 @@ from .metal_touch.scene import CAMERA_NAMES, JOINT_NAMES
 from .square_assembly.env import CAMERA_NAMES as SQUARE_CAMERA_NAMES
 
 FPS = 10  # the env's control rate (Hz)
+# How the recorded frames were rendered (``{"visual_meshes": bool}``), in the dataset's meta/ and, copied by
+# pretraining, in the checkpoint: a policy is post-trained and evaluated on frames rendered the same way.
+RENDERING_FILE = "pacact_rendering.json"
 ROBOT_TYPE = "ur5e"
 FORCE_NAMES = ("fx", "fy", "fz", "tx", "ty", "tz")
 # LeRobot's default codec, SVT-AV1, kills the process with SIGFPE on frames smaller than ~25 px: below this
@@ -176,6 +180,7 @@ def record_dataset(
     overwrite: bool = False,
     max_steps: int | None = None,
     cameras: tuple[str, ...] | list[str] | None = None,
+    visual_meshes: bool = False,
 ) -> RecordingSummary:
     """Collect successful scripted-expert episodes of a Metal Touch task or Square Assembly into a LeRobotDataset v3.
 
@@ -198,6 +203,8 @@ def record_dataset(
         Metal Touch (the evaluation limit), 500 for Square Assembly (its horizon).
     :param cameras: recorded cameras (default: all of ``("front", "wrist")``, Square Assembly
         ``("agentview", "eye_in_hand")``; ``()`` for none).
+    :param visual_meshes: render the arm with robosuite's detailed meshes (the env option); recorded in
+        ``meta/pacact_rendering.json``.
     :return: a :class:`RecordingSummary`.
     :raises ValueError: on an unknown env id, ``episodes < 1`` or ``max_steps < 1``.
     :raises FileExistsError: if ``root`` exists and ``overwrite`` is False.
@@ -252,6 +259,7 @@ def record_dataset(
             cameras=cameras,
             image_size=image_size,
             environment_state=environment_state,
+            visual_meshes=visual_meshes,
         )
         if square:
             features = env_features(env)
@@ -294,6 +302,7 @@ def record_dataset(
                 bar.set_postfix(attempts=attempts, discarded=attempts - len(kept_seeds))
         dataset.finalize()
         _remove_empty_dirs(staging / "dataset" / "images")  # LeRobot's PNG staging, empty once encoded
+        (staging / "dataset" / "meta" / RENDERING_FILE).write_text(json.dumps({"visual_meshes": bool(visual_meshes)}))
         _publish(staging / "dataset", root, overwrite)
     finally:
         if dataset is not None:

@@ -8,7 +8,7 @@ import gymnasium as gym
 import numpy as np
 import torch
 
-from ..lerobot_bridge import check_features_fit_env, env_kwargs_from_features, load_act_checkpoint, observation_to_batch
+from ..lerobot_bridge import check_features_fit_env, checkpoint_env_kwargs, load_act_checkpoint, observation_to_batch
 
 
 class LeRobotACTRunner:
@@ -21,11 +21,12 @@ class LeRobotACTRunner:
 
     def __init__(self, path: str | Path, name: str | None = None, device: str = "cpu") -> None:
         self.policy, self.preprocessor, self.postprocessor = load_act_checkpoint(path, device=device)
+        self.path = Path(path)
         self.name = name or Path(path).name
         self.device = device
 
     def env_kwargs(self) -> dict:
-        return env_kwargs_from_features(self.policy.config.input_features)
+        return checkpoint_env_kwargs(self.policy.config.input_features, self.path)
 
     def check_env(self, env: gym.Env) -> None:
         check_features_fit_env(self.policy.config.input_features, self.policy.config.output_features, env)
@@ -62,7 +63,8 @@ class SB3Runner:
         self._queue: list[np.ndarray] = []
 
     def env_kwargs(self) -> dict:
-        return env_kwargs_from_features(self.model.policy.lerobot_config.input_features)
+        return checkpoint_env_kwargs(self.model.policy.lerobot_config.input_features,
+                                     self.model.policy.pretrained_path)
 
     def check_env(self, env: gym.Env) -> None:
         config = self.model.policy.lerobot_config
