@@ -25,7 +25,7 @@ MetalTouch-Contour-v0: &metal_touch
   env_kwargs:
     cameras: [front, wrist]       # paper: two RGB cameras, 512 x 512
     image_size: 512
-    visual_meshes: true
+    visual_meshes: true           # detailed UR5e meshes: record the dataset with `pacact collect --visual-meshes`
   policy_kwargs: "dict(log_std_init=-5.5, critic_lr_scale=10.0, value_hidden=(256, 256))"  # paper: log sigma -5.5, critic 1e-5, MLP 256-256-1
 
 MetalTouch-Diamond-v0:
