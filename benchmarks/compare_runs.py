@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import argparse
 import json
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -22,12 +21,6 @@ import numpy as np
 from pacact_sb3.demo import _evaluate_one, _pool, final_window, validation_history
 
 TEST_SEEDS = [22, 32, 42]
-
-
-def test_result(path: Path, cache: Path, name: str, env_id: str, episodes: int, pool: ProcessPoolExecutor):
-    if cache.exists():
-        return pool.submit(json.loads, cache.read_text())
-    return pool.submit(_evaluate_one, (str(path), name, env_id, TEST_SEEDS, episodes))
 
 
 def success(result: dict) -> float:
@@ -57,14 +50,17 @@ def main() -> None:
 
     rows = {}
     with _pool(args.workers) as pool:
-        jobs = {}
+        jobs = {}  # (setting, run folder) -> the cached result, or a pending evaluation
         for folder in map(Path, args.runs):
             for run in sorted((folder / "pac_ppo").glob(f"{args.env}_s*")):
-                if (run / "final_model.zip").exists():
-                    jobs[(folder.name, run)] = test_result(run / "final_model.zip", run / "test_final.json",
-                                                           run.name, args.env, args.episodes, pool)
-        for (setting, run), future in jobs.items():
-            result = future.result()
+                cache = run / "test_final.json"
+                if cache.exists():
+                    jobs[(folder.name, run)] = json.loads(cache.read_text())
+                elif (run / "final_model.zip").exists():
+                    jobs[(folder.name, run)] = pool.submit(_evaluate_one, (str(run / "final_model.zip"), run.name,
+                                                                            args.env, TEST_SEEDS, args.episodes))
+        for (setting, run), job in jobs.items():
+            result = job if isinstance(job, dict) else job.result()
             (run / "test_final.json").write_text(json.dumps(result))
             seed = int(run.name.rsplit("_s", 1)[1])
             rows.setdefault(setting, {})[seed] = {"final_test": success(result),

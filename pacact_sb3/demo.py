@@ -243,11 +243,11 @@ def run_demo(out: str | Path = "runs/demo", config: DemoConfig | None = None, zo
     stage("export", all((out / f"act_pacact_s{seed}").exists() for seed in run_dirs), export)
 
     def evaluate_seeds() -> None:
+        models = [(kind, seed) for kind in ("final", "best") for seed in run_dirs]
         jobs = [(str(run_dirs[seed] / f"{kind}_model.zip"), f"PAC-ACT s{seed} {kind}", cfg.env_id,
-                 list(cfg.eval_seeds), cfg.eval_episodes) for kind in ("final", "best") for seed in run_dirs]
+                 list(cfg.eval_seeds), cfg.eval_episodes) for kind, seed in models]
         with _pool(min(len(jobs), 3)) as pool:
-            for job, result in zip(jobs, pool.map(_evaluate_one, jobs), strict=True):
-                seed, kind = job[1].split()[1][1:], job[1].split()[2]
+            for (kind, seed), result in zip(models, pool.map(_evaluate_one, jobs), strict=True):
                 (out / f"eval_{kind}_s{seed}.json").write_text(json.dumps(result))
 
     stage("evaluate PAC-ACT", all((out / f"eval_{kind}_s{seed}.json").exists()
