@@ -4,7 +4,8 @@ Env observations keep LeRobot's keys (``observation.state``, ``observation.image
 ``observation.environment_state``) with images as H x W x 3 uint8; :func:`observation_to_batch` turns them
 into the batch LeRobot's processors expect, once, for every consumer. A checkpoint is LeRobot's own layout
 (``config.json``, ``model.safetensors``, ``policy_{pre,post}processor.json`` and their state files), so
-``ACTPolicy.from_pretrained`` and ``make_pre_post_processors`` read what this package writes and vice versa.
+``ACTPolicy.from_pretrained`` and ``make_pre_post_processors`` read what this package writes and vice versa;
+:func:`resolve_checkpoint` also finds it inside the folders ``lerobot-train`` writes.
 """
 
 from __future__ import annotations
@@ -31,7 +32,8 @@ OBS_STATE = "observation.state"
 OBS_ENV_STATE = "observation.environment_state"
 OBS_IMAGES_PREFIX = "observation.images."
 ACTION = "action"
-# Recorded as data (force-safety statistics), never a policy input: the paper's ACT sees no force.
+# Recorded as data (force-safety statistics), never a policy input: the paper's ACT sees no force. LeRobot's
+# trainer lists it in input_features all the same, and ACT ignores it (see act_read_features).
 NON_POLICY_FEATURES = ("observation.force",)
 CHECKPOINT_FILES = (
     "config.json",
@@ -110,6 +112,25 @@ def policy_features_from_dataset(
     return inputs, outputs
 
 
+def act_read_features(config) -> dict[str, PolicyFeature]:
+    """The input features ACT's model reads: ``observation.state``, ``observation.environment_state`` and the
+    cameras (``ACTConfig.robot_state_feature``, ``env_state_feature``, ``image_features``).
+
+    ``lerobot-train`` puts every ``observation.*`` feature of its dataset into ``input_features``, the F/T reading
+    ``observation.force`` included, but ACT feeds only these three kinds to its encoder (its preprocessor
+    normalises the rest if present and skips it if absent), so an env need not provide the others.
+
+    :param config: an ``ACTConfig``.
+    :return: ``{key: feature}``, a subset of ``config.input_features``.
+    """
+    read = set(config.image_features)
+    if config.robot_state_feature is not None:
+        read.add(OBS_STATE)
+    if config.env_state_feature is not None:
+        read.add(OBS_ENV_STATE)
+    return {key: feature for key, feature in config.input_features.items() if key in read}
+
+
 def env_kwargs_from_features(input_features: Mapping[str, PolicyFeature]) -> dict[str, Any]:
     """Metal Touch constructor arguments that produce the observations a policy was trained on.
 
@@ -129,12 +150,18 @@ def env_kwargs_from_features(input_features: Mapping[str, PolicyFeature]) -> dic
 
 def rendering_settings(folder: str | os.PathLike) -> dict[str, bool]:
     """How the frames of a dataset (its ``meta/``) or of a checkpoint's training data were rendered:
-    ``{"visual_meshes": bool}``; the envs' default (False) when the folder does not say (e.g. a checkpoint
-    from LeRobot's own trainer)."""
+    ``{"visual_meshes": bool}``. A checkpoint from ``lerobot-train`` is read through its ``train_config.json``
+    (the dataset's ``meta/``, if that folder is still there); the envs' default (False) when nothing says."""
     from pacact_envs.recording import RENDERING_FILE
 
     folder = Path(folder)
-    for path in (folder / RENDERING_FILE, folder / "meta" / RENDERING_FILE):
+    candidates = [folder / RENDERING_FILE, folder / "meta" / RENDERING_FILE]
+    train_config = folder / "train_config.json"
+    if train_config.exists():
+        root = (json.loads(train_config.read_text()).get("dataset") or {}).get("root")
+        if root:
+            candidates.append(Path(root).expanduser() / "meta" / RENDERING_FILE)
+    for path in candidates:
         if path.exists():
             return {"visual_meshes": bool(json.loads(path.read_text())["visual_meshes"])}
     return {"visual_meshes": False}
@@ -237,6 +264,26 @@ def check_dataset_matches_env(
 
 
 # ----------------------------------------------------------------------------------------- checkpoints
+def resolve_checkpoint(path: str | os.PathLike) -> Path:
+    """The checkpoint folder (the one holding ``config.json``) that ``path`` names.
+
+    Accepts a checkpoint folder itself, and the layout ``lerobot-train`` writes: its ``--output_dir``
+    (→ ``checkpoints/last/pretrained_model``), ``checkpoints/<step>`` or ``checkpoints/last``
+    (→ ``pretrained_model``).
+
+    :raises FileNotFoundError: naming the folders that were looked in.
+    """
+    path = Path(path).expanduser()
+    candidates = [path, path / "pretrained_model", path / "checkpoints" / "last" / "pretrained_model"]
+    for candidate in candidates:
+        if (candidate / "config.json").is_file():
+            return candidate
+    if not path.exists():
+        raise FileNotFoundError(f"no checkpoint at {path}: the path does not exist")
+    raise FileNotFoundError(
+        f"{path} is not a LeRobot checkpoint: no config.json in {', '.join(str(c) for c in candidates)}")
+
+
 def load_act_checkpoint(
     path: str | os.PathLike, device: str = "cpu"
 ) -> tuple[ACTPolicy, PolicyProcessorPipeline, PolicyProcessorPipeline]:
@@ -244,8 +291,8 @@ def load_act_checkpoint(
 
     Use as ``action = postprocessor(policy.select_action(preprocessor(observation_to_batch(obs))))``.
 
-    :param path: checkpoint directory (as written by :func:`save_act_checkpoint` or ``lerobot-train``'s
-        ``pretrained_model``).
+    :param path: checkpoint directory (as written by :func:`save_act_checkpoint`, or anything of
+        ``lerobot-train``'s that :func:`resolve_checkpoint` accepts).
     :param device: device of the policy and of the preprocessor's output.
     :return: ``(policy, preprocessor, postprocessor)``; the policy is in eval mode.
     :raises FileNotFoundError: if ``path`` is not a complete checkpoint.
@@ -254,7 +301,7 @@ def load_act_checkpoint(
     from lerobot.policies.act.modeling_act import ACTPolicy
     from lerobot.policies.factory import make_pre_post_processors
 
-    path = Path(path)
+    path = resolve_checkpoint(path)
     missing = [name for name in CHECKPOINT_FILES if not (path / name).is_file()]
     if missing:
         raise FileNotFoundError(f"{path} is not a LeRobot ACT checkpoint: missing {missing}")
@@ -262,6 +309,8 @@ def load_act_checkpoint(
     if config.type != "act":
         raise ValueError(f"{path} holds a {config.type!r} policy, not ACT")
     config.device = device
+    # The weights come from model.safetensors: never ask torchvision for ImageNet weights (no network here).
+    config.pretrained_backbone_weights = None
     policy = ACTPolicy.from_pretrained(path, config=config, local_files_only=True)
     preprocessor, postprocessor = make_pre_post_processors(
         config, pretrained_path=str(path), preprocessor_overrides={"device_processor": {"device": device}}

@@ -21,7 +21,7 @@ from collections.abc import Mapping
 import torch
 from torch import Tensor, nn
 
-OBS_IMAGES_PREFIX = "observation.images."
+from .lerobot_bridge import OBS_IMAGES_PREFIX, act_read_features, load_act_checkpoint
 
 
 def find_normalizers(preprocessor, postprocessor):
@@ -46,12 +46,12 @@ class ACTInputs:
     Images: 0..255 (uint8 or float), channel-last (env) or channel-first (after SB3's ``VecTransposeImage``) →
     float 3×H×W in [0, 1] (as ``lerobot_bridge.observation_to_batch``) → the checkpoint's normaliser.
 
-    :param config: the ACT config (its ``input_features`` select the keys).
+    :param config: the ACT config (the inputs ACT reads select the keys: ``lerobot_bridge.act_read_features``).
     :param normalizer: the checkpoint's ``NormalizerProcessorStep``.
     """
 
     def __init__(self, config, normalizer) -> None:
-        self.keys = list(config.input_features)
+        self.keys = list(act_read_features(config))
         self.image_keys = list(config.image_features)
         self.normalizer = normalizer
 
@@ -251,8 +251,6 @@ def load_act(source, dataset_stats: Mapping | None = None):
         policy = source if isinstance(source, ACTPolicy) else ACTPolicy(copy.deepcopy(source))
         pre, post = make_pre_post_processors(policy.config, dataset_stats=dataset_stats)
         return policy, pre, post
-    from .lerobot_bridge import load_act_checkpoint
-
     return load_act_checkpoint(source, device="cpu")
 
 
@@ -269,11 +267,13 @@ def check_act_fits(config, observation_space, action_dim: int, n_actions: int) -
     if ckpt_dim != action_dim:
         raise ValueError(f"the checkpoint's action size is {ckpt_dim} but the env's action size is {action_dim}")
     if n_actions > config.chunk_size:
-        raise ValueError(f"chunk length c={n_actions} exceeds the checkpoint's chunk_size={config.chunk_size}")
+        raise ValueError(f"chunk length c={n_actions} exceeds the checkpoint's chunk_size={config.chunk_size}: "
+                         "use a smaller ChunkStepWrapper chunk_size, or pretrain with a larger K "
+                         "(lerobot-train --policy.chunk_size)")
     spaces_ = getattr(observation_space, "spaces", None)
     if spaces_ is None:
         raise ValueError(f"ACT needs a Dict observation space with LeRobot keys, got {observation_space}")
-    for key, feature in config.input_features.items():
+    for key, feature in act_read_features(config).items():
         if key not in spaces_:
             raise ValueError(f"the checkpoint needs observation {key!r} but the env does not provide it "
                              f"(env has {sorted(spaces_)})")

@@ -27,7 +27,7 @@ from stable_baselines3.common.env_util import make_vec_env
 from .evaluation.metrics import force_safety_stats, task_metrics
 from .evaluation.rollout import evaluate
 from .evaluation.runners import SB3Runner
-from .lerobot_bridge import check_rendering
+from .lerobot_bridge import check_rendering, resolve_checkpoint
 from .pac_ppo import PACPPO
 from .zoo import build_run
 
@@ -121,7 +121,8 @@ def train(
     """Run (or resume) one zoo-style training; return the final model's path.
 
     :param conf: zoo YAML file; its ``env_id`` section is used.
-    :param pretrained: LeRobot ACT checkpoint; sets ``policy_kwargs["pretrained_path"]``.
+    :param pretrained: LeRobot ACT checkpoint (or ``lerobot-train`` output folder); sets
+        ``policy_kwargs["pretrained_path"]``.
     :param params: overrides of the section's keys (``-params key:value``).
     :param n_timesteps: override of the section's ``n_timesteps`` (chunk steps).
     :param save_freq: chunk steps (summed over envs) between checkpoints; 0 disables.
@@ -133,8 +134,7 @@ def train(
     algo_cls = ALGOS[algo]
     run = build_run(conf, env_id, params, algo_cls=algo_cls)
     if pretrained is not None:
-        if not (Path(pretrained) / "config.json").exists():
-            raise FileNotFoundError(f"--pretrained {pretrained}: no LeRobot checkpoint (config.json) there")
+        pretrained = resolve_checkpoint(pretrained)  # also lerobot-train's output_dir / checkpoints/<step>
         check_rendering(pretrained, run.env_kwargs)
         run.policy_kwargs["pretrained_path"] = str(pretrained)
     if "pretrained_path" not in run.policy_kwargs and "act_config" not in run.policy_kwargs:

@@ -8,20 +8,28 @@ import gymnasium as gym
 import numpy as np
 import torch
 
-from ..lerobot_bridge import check_features_fit_env, checkpoint_env_kwargs, load_act_checkpoint, observation_to_batch
+from ..lerobot_bridge import (
+    act_read_features,
+    check_features_fit_env,
+    checkpoint_env_kwargs,
+    load_act_checkpoint,
+    observation_to_batch,
+    resolve_checkpoint,
+)
 
 
 class LeRobotACTRunner:
     """Runs a LeRobot ACT checkpoint exactly as it was trained: its processors, its chunking or temporal
     ensembling (``policy.select_action``), deterministic (the CVAE is not sampled at inference).
 
-    :param path: a LeRobot checkpoint directory (``config.json``, ``model.safetensors``, processor files).
-    :param name: label in reports (default: the folder name).
+    :param path: a LeRobot checkpoint directory (``config.json``, ``model.safetensors``, processor files), or a
+        ``lerobot-train`` output folder (:func:`~pacact_sb3.lerobot_bridge.resolve_checkpoint`).
+    :param name: label in reports (default: the name of the folder given).
     """
 
     def __init__(self, path: str | Path, name: str | None = None, device: str = "cpu") -> None:
-        self.policy, self.preprocessor, self.postprocessor = load_act_checkpoint(path, device=device)
-        self.path = Path(path)
+        self.path = resolve_checkpoint(path)
+        self.policy, self.preprocessor, self.postprocessor = load_act_checkpoint(self.path, device=device)
         self.name = name or Path(path).name
         self.device = device
 
@@ -29,7 +37,7 @@ class LeRobotACTRunner:
         return checkpoint_env_kwargs(self.policy.config.input_features, self.path)
 
     def check_env(self, env: gym.Env) -> None:
-        check_features_fit_env(self.policy.config.input_features, self.policy.config.output_features, env)
+        check_features_fit_env(act_read_features(self.policy.config), self.policy.config.output_features, env)
 
     def reset(self) -> None:
         self.policy.reset()
@@ -68,7 +76,7 @@ class SB3Runner:
 
     def check_env(self, env: gym.Env) -> None:
         config = self.model.policy.lerobot_config
-        check_features_fit_env(config.input_features, config.output_features, env)
+        check_features_fit_env(act_read_features(config), config.output_features, env)
 
     def reset(self) -> None:
         self._queue = []
@@ -82,11 +90,11 @@ class SB3Runner:
 
 
 def load_runner(path: str | Path, device: str = "cpu", name: str | None = None) -> LeRobotACTRunner | SB3Runner:
-    """A runner for a LeRobot ACT checkpoint folder or a PAC-ACT (SB3) ``.zip``."""
+    """A runner for a LeRobot ACT checkpoint folder (or ``lerobot-train`` output) or a PAC-ACT (SB3) ``.zip``."""
     path = Path(path)
     if not path.exists():
         raise FileNotFoundError(f"no policy at {path}")
-    if path.is_dir() and (path / "config.json").exists():
+    if path.is_dir():
         return LeRobotACTRunner(path, name=name, device=device)
     if path.suffix == ".zip":
         return SB3Runner(path, name=name, device=device)
