@@ -284,6 +284,20 @@ def resolve_checkpoint(path: str | os.PathLike) -> Path:
         f"{path} is not a LeRobot checkpoint: no config.json in {', '.join(str(c) for c in candidates)}")
 
 
+def checkpoint_digest(path: str | os.PathLike) -> str:
+    """SHA-256 over a checkpoint's weights and processor states (its ``*.safetensors`` files, by name): equal
+    digests, equal pretrained policy. Config and JSON files are left out (a device field may differ)."""
+    import hashlib
+
+    digest = hashlib.sha256()
+    for file in sorted(Path(path).glob("*.safetensors")):
+        digest.update(file.name.encode())
+        with file.open("rb") as handle:
+            for block in iter(lambda: handle.read(1 << 20), b""):
+                digest.update(block)
+    return digest.hexdigest()
+
+
 def load_act_checkpoint(
     path: str | os.PathLike, device: str = "cpu"
 ) -> tuple[ACTPolicy, PolicyProcessorPipeline, PolicyProcessorPipeline]:
@@ -318,6 +332,24 @@ def load_act_checkpoint(
     return policy, preprocessor, postprocessor
 
 
+def check_replaceable(out_dir: str | os.PathLike) -> None:
+    """Allow ``overwrite`` of ``out_dir`` only if it is a LeRobot checkpoint (``config.json`` +
+    ``model.safetensors``) or absent: never a plain file, a dataset or a folder of anything else.
+
+    :raises FileExistsError: naming what is there.
+    """
+    out_dir = Path(out_dir)
+    if not (out_dir.exists() or out_dir.is_symlink()):
+        return
+    if out_dir.is_dir() and not out_dir.is_symlink() and all((out_dir / f).is_file() for f in CHECKPOINT_FILES[:2]):
+        return
+    what = ("a file" if out_dir.is_file() else "a symlink" if out_dir.is_symlink()
+            else "a LeRobot dataset" if (out_dir / "meta" / "info.json").is_file()
+            else "an empty folder" if not any(out_dir.iterdir()) else "a folder that is not a LeRobot checkpoint")
+    raise FileExistsError(f"{out_dir} is {what}: --overwrite replaces only a LeRobot checkpoint (config.json + "
+                          "model.safetensors); choose another output or remove it yourself")
+
+
 def save_act_checkpoint(
     policy: ACTPolicy,
     preprocessor: PolicyProcessorPipeline,
@@ -334,14 +366,15 @@ def save_act_checkpoint(
     :param preprocessor: saved as ``policy_preprocessor.json`` + state files.
     :param postprocessor: saved as ``policy_postprocessor.json`` + state files.
     :param out_dir: checkpoint directory to create.
-    :param overwrite: replace an existing ``out_dir`` (only once the new one is complete).
+    :param overwrite: replace an existing checkpoint at ``out_dir`` (only once the new one is complete).
     :param extra_files: ``{file name: text}`` written beside the checkpoint files.
     :return: ``out_dir``.
-    :raises FileExistsError: if ``out_dir`` exists and ``overwrite`` is False.
+    :raises FileExistsError: if ``out_dir`` exists and ``overwrite`` is False, or is not a checkpoint.
     """
     out_dir = Path(out_dir).expanduser().absolute()
     if out_dir.exists() and not overwrite:
         raise FileExistsError(f"{out_dir} already exists; pass overwrite=True to replace it")
+    check_replaceable(out_dir)
     out_dir.parent.mkdir(parents=True, exist_ok=True)
     staging = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.tmp-", dir=out_dir.parent))
     try:

@@ -11,7 +11,8 @@ Differences from SB3's PPO, and nothing else:
   closed form for two diagonal Gaussians would need π_old's means, which SB3's buffer does not keep.
 * The baseline penalty of Algorithm 1 (d = ‖μ_θ(s) − μ_base(s)‖², r = R_env − β2·d) is computed in the
   rollout, batched across all envs, with the policy mean — unless the wrapper already applies its own.
-  The frozen baseline is rebuilt from ``policy.pretrained_path`` on the first ``learn()``, never pickled.
+  The frozen baseline is rebuilt from the pretrained checkpoint on the first ``learn()``, never pickled: the zip
+  keeps its path and a digest of its weights (``policy.pretrained_ref``), checked before it is used.
 * Separate learning rates per optimizer group (actor ``learning_rate``, critic × ``critic_lr_scale``).
 * Chunks cut short by the end of their episode (``cut_short="executed"``, the default): the log-prob, ratio and
   KL cover only the executed actions, and a time-limit bootstrap uses γ^k for a chunk of k < c steps — the
@@ -21,6 +22,8 @@ Differences from SB3's PPO, and nothing else:
   standardised value targets (``normalize_values``), separate gradient clipping of the critic
   (``critic_max_grad_norm``), and a critic warm-up (``critic_warmup_steps``: only the value loss is trained at
   first, so the advantages mean something before the pretrained actor moves).
+* A saved zip stands alone (the checkpoint's config and processors travel in ``policy_kwargs``) and is
+  written atomically (a temporary file, then renamed), so a kill during a save never leaves a broken zip.
 * Logs: ``rollout/baseline_penalty``, ``rollout/env_reward``, ``rollout/force_*``, ``rollout/success_rate``
   (SB3), ``train/kl``, ``train/kl_penalty``, ``train/log_std`` + PPO's losses and clip fraction.
 """
@@ -28,8 +31,12 @@ Differences from SB3's PPO, and nothing else:
 from __future__ import annotations
 
 import copy
+import io
+import os
+import tempfile
 import time
 import warnings
+from pathlib import Path
 from typing import Any, ClassVar
 
 import numpy as np
@@ -45,6 +52,7 @@ from torch.nn import functional as F
 
 from .buffers import ChunkRolloutBuffer
 from .evaluation.metrics import force_safety_stats
+from .lerobot_bridge import checkpoint_digest
 from .networks import build_actor, frozen
 from .policies import ACTActorCriticPolicy
 
@@ -160,6 +168,8 @@ class PACPPO(PPO):
         head rescaled to keep its outputs when the statistics move: PopArt's "preserving outputs").
     :param critic_max_grad_norm: clip the critic's gradient norm separately by this (``max_grad_norm`` then
         covers the actor and log σ only); None: one norm over all parameters (SB3's).
+    :param baseline_path: where the pretrained checkpoint is now, if it moved since the model was made (e.g.
+        ``PACPPO.load(zip, env, baseline_path=DIR)``); its digest must match the one the model recorded.
     :param kwargs: everything else :class:`stable_baselines3.PPO` takes.
     """
 
@@ -184,6 +194,7 @@ class PACPPO(PPO):
         penalty_space: str = "env",
         normalize_values: bool = False,
         critic_max_grad_norm: float | None = None,
+        baseline_path: str | os.PathLike | None = None,
         **kwargs: Any,
     ) -> None:
         if cut_short not in ("executed", "full"):
@@ -196,7 +207,7 @@ class PACPPO(PPO):
         self.normalize_values, self.critic_max_grad_norm = bool(normalize_values), critic_max_grad_norm
         self.return_rms = RunningMeanStd(shape=())
         kwargs.setdefault("rollout_buffer_class", ChunkRolloutBuffer)
-        self.baseline_actor = None
+        self.baseline_actor, self.baseline_path = None, baseline_path
         super().__init__(policy, env, learning_rate=learning_rate, n_steps=n_steps, batch_size=batch_size,
                          n_epochs=n_epochs, gamma=gamma, gae_lambda=gae_lambda, clip_range=clip_range,
                          ent_coef=ent_coef, **kwargs)
@@ -218,6 +229,8 @@ class PACPPO(PPO):
         super()._setup_model()
         if getattr(self.policy, "chunk_size", self.chunk_size) != self.chunk_size:
             raise ValueError(f"policy chunk length {self.policy.chunk_size} != wrapper chunk_size {self.chunk_size}")
+        if isinstance(self.policy, ACTActorCriticPolicy):  # what save() pickles: config + processors, no folder
+            self.policy_kwargs = self.policy.standalone_kwargs(self.policy_kwargs)
 
     def _setup_learn(self, total_timesteps: int, callback: MaybeCallback = None, *args: Any, **kwargs: Any):
         if self.batched_baseline and self.baseline_actor is None:
@@ -225,9 +238,18 @@ class PACPPO(PPO):
         return super()._setup_learn(total_timesteps, callback, *args, **kwargs)
 
     def _make_baseline(self):
-        """Frozen μ_base: rebuilt from the checkpoint path; a bare-config policy uses a copy of its actor now."""
-        path = getattr(self.policy, "pretrained_path", None)
-        if path is not None:
+        """Frozen μ_base: rebuilt from the pretrained checkpoint (its digest checked); a policy built from a bare
+        config uses a copy of its actor now."""
+        ref = getattr(self.policy, "pretrained_ref", None)
+        if ref is not None:
+            path = Path(self.baseline_path or ref["path"])
+            if not (path / "config.json").is_file():
+                raise FileNotFoundError(
+                    f"training needs the pretrained checkpoint {path} (the frozen baseline of Eq. (9)) and it is not "
+                    "there; restore it, or pass its new location: PACPPO.load(zip, env, baseline_path=DIR)")
+            if checkpoint_digest(path) != ref["sha256"]:
+                raise ValueError(f"{path} is not the checkpoint this model was post-trained from (weights digest "
+                                 f"{checkpoint_digest(path)[:12]}… != {ref['sha256'][:12]}…)")
             return frozen(build_actor(path, self.chunk_size)[0].to(self.device))
         if self.num_timesteps > 0:
             warnings.warn("policy built from act_config (no checkpoint path): the baseline is a copy of the "
@@ -264,6 +286,23 @@ class PACPPO(PPO):
 
     def _excluded_save_params(self) -> list[str]:
         return [*super()._excluded_save_params(), "baseline_actor"]
+
+    def save(self, path: str | os.PathLike | io.BufferedIOBase, *args: Any, **kwargs: Any) -> None:
+        """SB3's save, written to a temporary file beside ``path`` and renamed over it: atomic."""
+        if isinstance(path, io.BufferedIOBase):
+            return super().save(path, *args, **kwargs)
+        path = Path(path)
+        path = path if path.suffix else path.with_suffix(".zip")  # SB3's own rule
+        path.parent.mkdir(parents=True, exist_ok=True)
+        handle, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+        os.close(handle)
+        try:
+            with open(tmp, "wb") as file:
+                super().save(file, *args, **kwargs)
+            os.replace(tmp, path)
+        finally:
+            if os.path.exists(tmp):
+                os.unlink(tmp)
 
     def _update_learning_rate(self, optimizers: list[th.optim.Optimizer] | th.optim.Optimizer) -> None:
         lr = self.lr_schedule(self._current_progress_remaining)

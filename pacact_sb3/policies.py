@@ -8,6 +8,12 @@ chunk in **env units** (rad for Metal Touch's absolute joint targets). With ``no
 action unnormalisation (the demonstrations' action std), so joints the demonstrations hardly move get little
 noise. log σ is state-independent and learnable (SB3's ``log_std``); the per-dimension scale is fixed.
 
+A saved model stands alone: the policy's constructor arguments that SB3 pickles into the zip hold the
+checkpoint's ``ACTConfig`` and its LeRobot processors (normalisation statistics), not the folder's path, so it
+loads and predicts with the checkpoint folder moved or gone (:meth:`ACTActorCriticPolicy.standalone_kwargs`).
+The folder stays referenced by ``pretrained_ref`` (absolute path + a digest of its weights) for what needs the
+pretrained weights themselves: PACPPO's frozen baseline.
+
 The policy consumes raw env observations (as SB3 stores them: uint8 images, channel-last or transposed by
 ``VecTransposeImage``) and applies the checkpoint's LeRobot normalisation once, inside the networks
 (``normalize_images`` is off: SB3 never divides by 255 itself). SB3's orthogonal init is never applied to
@@ -17,7 +23,7 @@ ACT's weights (``_build`` is replaced); only the new value head gets it. Dropout
 
 from __future__ import annotations
 
-import json
+import copy
 import os
 from collections.abc import Mapping
 from typing import Any
@@ -30,6 +36,7 @@ from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 from torch import nn
 
+from .lerobot_bridge import checkpoint_digest, rendering_settings, resolve_checkpoint, save_act_checkpoint
 from .networks import (
     ACTChunkActor,
     ACTEncoderCritic,
@@ -61,9 +68,14 @@ class ACTActorCriticPolicy(ActorCriticPolicy):
     :param observation_space: Dict space with LeRobot keys (``observation.state``, ``observation.images.*``...).
     :param action_space: Box(c·d_a), as made by :class:`~pacact_sb3.ChunkStepWrapper`; c = its size / d_a.
     :param lr_schedule: the algorithm's learning-rate schedule (the actor's lr; paper 1e-6).
-    :param pretrained_path: a LeRobot ACT checkpoint directory (config, weights, processors).
-    :param act_config: instead of a checkpoint, a bare ``ACTConfig`` (random weights; for tests).
-    :param dataset_stats: normalisation stats for ``act_config`` (identity if None).
+    :param pretrained_path: a LeRobot ACT checkpoint directory (config, weights, processors), or a
+        ``lerobot-train`` output folder.
+    :param act_config: instead of a checkpoint, an ``ACTConfig`` (random weights until a state dict is loaded:
+        how a saved model is rebuilt).
+    :param dataset_stats: normalisation stats for ``act_config`` (identity if None and no ``processors``).
+    :param processors: ``(preprocessor, postprocessor)`` for ``act_config``: the checkpoint's own, as saved.
+    :param pretrained_ref: ``{"path", "sha256", "visual_meshes"}`` of the checkpoint a saved model was built
+        from (set automatically from ``pretrained_path``).
     :param log_std_init: initial log σ (paper: −5.5 Metal Touch, −3.0 Square), in ``noise_space`` units.
     :param noise_space: ``"env"`` (σ in env units, the paper's reading here) or ``"normalized"`` (σ in the
         checkpoint's normalised action units, scaled per dimension by the action std).
@@ -89,6 +101,8 @@ class ACTActorCriticPolicy(ActorCriticPolicy):
         value_hidden: tuple[int, ...] = (256, 256),
         chunk_size: int | None = None,
         noise_space: str = "env",
+        processors: tuple | None = None,
+        pretrained_ref: dict[str, Any] | None = None,
         **kwargs: Any,
     ) -> None:
         if (pretrained_path is None) == (act_config is None):
@@ -100,7 +114,8 @@ class ACTActorCriticPolicy(ActorCriticPolicy):
         if kwargs.get("use_sde"):
             raise ValueError("ACTActorCriticPolicy uses a state-independent diagonal Gaussian, not use_sde")
         self.pretrained_path = None if pretrained_path is None else os.fspath(pretrained_path)
-        self.act_config, self.dataset_stats = act_config, dataset_stats
+        self.act_config, self.dataset_stats, self.processors = act_config, dataset_stats, processors
+        self.pretrained_ref = pretrained_ref
         self.critic_kind, self.keep_cvae = critic, keep_cvae
         self.critic_lr_scale, self.value_hidden = float(critic_lr_scale), tuple(value_hidden)
         self.chunk_size, self.noise_space = chunk_size, noise_space
@@ -111,8 +126,18 @@ class ACTActorCriticPolicy(ActorCriticPolicy):
 
     # ----------------------------------------------------------------------------------------- building
     def _build(self, lr_schedule: Schedule) -> None:
-        policy, self.preprocessor, self.postprocessor = load_act(self.pretrained_path or self.act_config,
-                                                                 self.dataset_stats)
+        if self.pretrained_path is not None:
+            folder = resolve_checkpoint(self.pretrained_path)
+            self.pretrained_ref = {"path": str(folder.absolute()), "sha256": checkpoint_digest(folder),
+                                   **rendering_settings(folder)}
+            source = folder
+        elif self.processors is not None:  # a saved model: its config and processors, weights from the zip
+            from lerobot.policies.act.modeling_act import ACTPolicy
+
+            source = (ACTPolicy(copy.deepcopy(self.act_config)), *self.processors)
+        else:
+            source = self.act_config
+        policy, self.preprocessor, self.postprocessor = load_act(source, self.dataset_stats)
         config = policy.config
         self.lerobot_config = config
         step_dim = config.action_feature.shape[0]
@@ -155,15 +180,25 @@ class ACTActorCriticPolicy(ActorCriticPolicy):
             **self.optimizer_kwargs,
         )
 
+    def standalone_kwargs(self, kwargs: Mapping[str, Any]) -> dict[str, Any]:
+        """``kwargs`` (policy constructor arguments) with the checkpoint folder replaced by what was read from it:
+        its config and processors, and ``pretrained_ref``. A model saved with them needs no folder to load."""
+        kwargs = {k: v for k, v in kwargs.items() if k not in ("pretrained_path", "dataset_stats")}
+        return {**kwargs, "act_config": self.lerobot_config, "processors": (self.preprocessor, self.postprocessor),
+                "pretrained_ref": self.pretrained_ref}
+
     def _get_constructor_parameters(self) -> dict[str, Any]:
         data = super()._get_constructor_parameters()
-        data.update(pretrained_path=self.pretrained_path, act_config=self.act_config,
-                    dataset_stats=self.dataset_stats, critic=self.critic_kind, keep_cvae=self.keep_cvae,
-                    critic_lr_scale=self.critic_lr_scale, value_hidden=self.value_hidden,
-                    chunk_size=self.chunk_size, noise_space=self.noise_space)
+        data.update(critic=self.critic_kind, keep_cvae=self.keep_cvae, critic_lr_scale=self.critic_lr_scale,
+                    value_hidden=self.value_hidden, chunk_size=self.chunk_size, noise_space=self.noise_space)
         for key in ("net_arch", "activation_fn", "ortho_init"):
             data.pop(key, None)
-        return data
+        return self.standalone_kwargs(data)
+
+    @property
+    def rendering(self) -> dict[str, bool]:
+        """How the pretraining frames were rendered (``{"visual_meshes": bool}``; the envs' default if unknown)."""
+        return {"visual_meshes": bool((self.pretrained_ref or {}).get("visual_meshes", False))}
 
     # ------------------------------------------------------------------------------------------ forward
     def _distribution(self, mean: torch.Tensor) -> Distribution:
@@ -211,18 +246,16 @@ class ACTActorCriticPolicy(ActorCriticPolicy):
         :return: the directory.
         """
         import dataclasses
+        import json
 
         from lerobot.policies.act.modeling_act import ACTPolicy
         from pacact_envs.recording import RENDERING_FILE
-
-        from .lerobot_bridge import rendering_settings, save_act_checkpoint
 
         config = dataclasses.replace(self.lerobot_config, use_vae=False, n_action_steps=self.chunk_size,
                                      temporal_ensemble_coeff=None, pretrained_backbone_weights=None)
         policy = ACTPolicy(config)
         state = {k: v for k, v in self.actor.act.state_dict().items() if not k.startswith("vae_encoder")}
         policy.model.load_state_dict(state, strict=True)
-        rendering = {} if self.pretrained_path is None else {
-            RENDERING_FILE: json.dumps(rendering_settings(self.pretrained_path))}
+        rendering = {} if self.pretrained_ref is None else {RENDERING_FILE: json.dumps(self.rendering)}
         return save_act_checkpoint(policy, self.preprocessor, self.postprocessor, out_dir, overwrite=overwrite,
                                    extra_files=rendering)

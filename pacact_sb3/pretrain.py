@@ -27,6 +27,7 @@ from pacact_envs.recording import RENDERING_FILE
 
 from .lerobot_bridge import (
     check_dataset_matches_env,
+    check_replaceable,
     load_act_checkpoint,
     policy_features_from_dataset,
     rendering_settings,
@@ -301,6 +302,7 @@ def pretrain(
     out_dir = Path(out_dir).expanduser().absolute()
     if out_dir.exists() and not overwrite:
         raise FileExistsError(f"{out_dir} already exists; pass overwrite=True to replace it")
+    check_replaceable(out_dir)  # before the work: --overwrite replaces a checkpoint, nothing else
     train_dir = training_dir(out_dir)
     last = train_dir / "checkpoints" / "last"
     if resume and not last.exists():

@@ -9,13 +9,18 @@ Run folder (``<log_folder>/<algo>/<env_id>_s<seed>/``)::
     best_model.zip          best periodic evaluation
     final_model.zip         the model after n_timesteps
 
-Starting the same command again resumes from the newest checkpoint: ``num_timesteps`` continues and only the
-remaining steps run. An interrupted run (Ctrl-C) saves a checkpoint before it exits.
+Starting the same command again resumes from the newest readable model of the run (a checkpoint, or the final
+model when ``-n`` asks for more steps): ``num_timesteps`` continues and only the remaining steps run; a finished
+run says so and changes nothing; hyperparameters that differ from the ones the run started with are refused,
+naming them. An interrupted run (Ctrl-C) saves a checkpoint before it exits. Models are saved atomically.
 """
 
 from __future__ import annotations
 
+import json
 import re
+import warnings
+import zipfile
 from pathlib import Path
 from typing import Any
 
@@ -94,11 +99,57 @@ def checkpoint_steps(path: Path) -> int | None:
     return int(match.group(1)) if match else None
 
 
+def saved_steps(path: Path) -> int | None:
+    """``num_timesteps`` of a saved model, read from its zip; None if the file is not a readable SB3 zip."""
+    try:
+        with zipfile.ZipFile(path) as archive:
+            if archive.testzip() is not None:
+                return None
+            return int(json.loads(archive.read("data"))["num_timesteps"])
+    except (OSError, zipfile.BadZipFile, KeyError, ValueError):
+        return None
+
+
 def latest_checkpoint(run_dir: Path) -> Path | None:
-    """The newest ``rl_model_<steps>_steps.zip`` in ``run_dir/checkpoints`` (by step count)."""
-    found = [(steps, path) for path in (run_dir / "checkpoints").glob("rl_model_*_steps.zip")
-             if (steps := checkpoint_steps(path)) is not None]
-    return max(found)[1] if found else None
+    """The newest readable ``rl_model_<steps>_steps.zip`` in ``run_dir/checkpoints`` (by step count); newer
+    unreadable ones (truncated by a kill) are skipped with a warning."""
+    found = sorted(((steps, path) for path in (run_dir / "checkpoints").glob("rl_model_*_steps.zip")
+                    if (steps := checkpoint_steps(path)) is not None), reverse=True)
+    for _, path in found:
+        if saved_steps(path) is not None:
+            return path
+        warnings.warn(f"{path} is unreadable (truncated?): skipped", stacklevel=2)
+    return None
+
+
+def resume_point(run_dir: Path) -> tuple[Path | None, int]:
+    """The model a rerun continues from, and its chunk steps: the newest readable checkpoint, or the final model
+    if that is newer; ``(None, 0)`` for a new run."""
+    candidates = [(saved_steps(path), path) for path in (latest_checkpoint(run_dir), run_dir / "final_model.zip")
+                  if path is not None and path.exists()]
+    candidates = [(steps, path) for steps, path in candidates if steps is not None]
+    if not candidates:
+        return None, 0
+    steps, path = max(candidates)
+    return path, steps
+
+
+def _recorded(run) -> dict[str, Any]:
+    """The section's hyperparameters as ``config.yml`` records them (values it cannot write, as their repr)."""
+    return {k: (v if isinstance(v, int | float | str | bool | list | dict) else repr(v)) for k, v in run.raw.items()}
+
+
+def _check_same_hyperparameters(run_dir: Path, hyperparams: dict[str, Any]) -> None:
+    """Refuse to resume a run with other hyperparameters than it started with (``n_timesteps`` may change).
+
+    :raises ValueError: naming every key that differs, with both values.
+    """
+    saved = yaml.safe_load((run_dir / "config.yml").read_text()).get("hyperparams", {})
+    keys = sorted((set(saved) | set(hyperparams)) - {"n_timesteps"})
+    changed = [f"{k}: {saved.get(k)!r} -> {hyperparams.get(k)!r}" for k in keys if saved.get(k) != hyperparams.get(k)]
+    if changed:
+        raise ValueError(f"{run_dir} was started with other hyperparameters ({'; '.join(changed)}): resume it "
+                         "with the same -conf/-params, or start a new run (another -f or --seed)")
 
 
 def train(
@@ -132,6 +183,9 @@ def train(
     if algo not in ALGOS:
         raise ValueError(f"unknown algo {algo!r}; available: {sorted(ALGOS)}")
     algo_cls = ALGOS[algo]
+    if n_timesteps is not None and (isinstance(n_timesteps, bool) or not isinstance(n_timesteps, int)
+                                    or n_timesteps < 1):
+        raise ValueError(f"n_timesteps (-n) must be a positive number of chunk steps, got {n_timesteps!r}")
     run = build_run(conf, env_id, params, algo_cls=algo_cls)
     if pretrained is not None:
         pretrained = resolve_checkpoint(pretrained)  # also lerobot-train's output_dir / checkpoints/<step>
@@ -141,18 +195,26 @@ def train(
         raise ValueError(f"{conf} [{env_id}]: no pretrained ACT: pass --pretrained CKPT or set policy_kwargs "
                          "pretrained_path")
     total = int(n_timesteps or run.n_timesteps)
+    if total < 1:
+        raise ValueError(f"{conf} [{env_id}]: n_timesteps must be a positive number of chunk steps, got {total}")
     run_dir = Path(log_folder) / algo / f"{env_id}_s{seed}"
+    final = run_dir / "final_model.zip"
+    checkpoint, done = resume_point(run_dir)
+    hyperparams = _recorded(run)
+    if checkpoint is not None and (run_dir / "config.yml").exists():
+        _check_same_hyperparameters(run_dir, hyperparams)
+    if checkpoint == final and done >= total:
+        print(f"{run_dir} is finished ({done} chunk steps): nothing to do; pass -n N > {done} to train further")
+        return final
     run_dir.mkdir(parents=True, exist_ok=True)
     (run_dir / "config.yml").write_text(yaml.safe_dump({
-        "hyperparams": {k: (v if isinstance(v, int | float | str | bool | list | dict) else repr(v))
-                        for k, v in run.raw.items()},
+        "hyperparams": hyperparams,
         "args": {"env_id": env_id, "conf": str(conf), "pretrained": str(pretrained), "seed": seed,
                  "n_timesteps": total, "algo": algo},
     }, sort_keys=True))
 
     env = make_vec_env(env_id, n_envs=run.n_envs, seed=seed, env_kwargs=run.env_kwargs,
                        wrapper_class=run.env_wrapper, monitor_kwargs={"info_keywords": ("is_success",)})
-    checkpoint = latest_checkpoint(run_dir)
     if checkpoint is not None:
         model = algo_cls.load(checkpoint, env=env, device=device, tensorboard_log=str(run_dir / "tb"))
         if verbose:
@@ -178,6 +240,5 @@ def train(
         raise
     finally:
         env.close()
-    final = run_dir / "final_model.zip"
     model.save(final)
     return final

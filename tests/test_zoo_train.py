@@ -127,7 +127,7 @@ def test_train_writes_run_folder_and_exports(tiny_conf, ckpt, tmp_path):
     model = PACPPO.load(final)
     assert model.num_timesteps >= 32
 
-    (run_dir / "final_model.zip").unlink()  # a longer run in the same folder resumes, validation history kept
+    # a longer run in the same folder continues from the final model, validation history kept
     train(ENV_ID, tiny_conf, pretrained=ckpt, log_folder=tmp_path / "logs", save_freq=16, eval_freq=16,
           eval_episodes=1, eval_max_steps=16, progress_bar=False, verbose=0, n_timesteps=model.num_timesteps + 32)
     resumed = np.load(run_dir / "eval" / "evaluations.npz")["history"]
@@ -168,5 +168,5 @@ def test_interrupted_train_resumes_num_timesteps(tiny_conf, ckpt, tmp_path, monk
 
 
 def test_train_rejects_missing_checkpoint(tiny_conf, tmp_path):
-    with pytest.raises(FileNotFoundError, match="no LeRobot checkpoint"):
+    with pytest.raises(FileNotFoundError, match="no checkpoint at"):
         train(ENV_ID, tiny_conf, pretrained=tmp_path / "nothing", log_folder=tmp_path, progress_bar=False)

@@ -12,6 +12,7 @@ from ..lerobot_bridge import (
     act_read_features,
     check_features_fit_env,
     checkpoint_env_kwargs,
+    env_kwargs_from_features,
     load_act_checkpoint,
     observation_to_batch,
     resolve_checkpoint,
@@ -71,8 +72,8 @@ class SB3Runner:
         self._queue: list[np.ndarray] = []
 
     def env_kwargs(self) -> dict:
-        return checkpoint_env_kwargs(self.model.policy.lerobot_config.input_features,
-                                     self.model.policy.pretrained_path)
+        kwargs = env_kwargs_from_features(self.model.policy.lerobot_config.input_features)
+        return {**kwargs, **self.model.policy.rendering} if kwargs["cameras"] else kwargs
 
     def check_env(self, env: gym.Env) -> None:
         config = self.model.policy.lerobot_config
