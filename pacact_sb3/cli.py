@@ -85,6 +85,13 @@ def _train(args: argparse.Namespace) -> int:
 
 
 def _export(args: argparse.Namespace) -> int:
+    if args.format == "onnx":
+        from .deploy import export_onnx
+
+        out = export_onnx(args.model, args.out, overwrite=args.overwrite)
+        print(f"ONNX actor written to {out} (+ {out.with_suffix('.json').name}); evaluate it with "
+              f"pacact eval --policy {out}")
+        return 0
     from .pac_ppo import PACPPO
 
     model = PACPPO.load(args.model, device="cpu")
@@ -168,7 +175,8 @@ def build_parser() -> argparse.ArgumentParser:
         ),
     )
     ev.add_argument("--env", required=True, help="gymnasium id")
-    ev.add_argument("--policy", default=None, help="LeRobot ACT checkpoint folder or PAC-ACT .zip")
+    ev.add_argument("--policy", default=None,
+                    help="LeRobot ACT checkpoint folder (or lerobot-train output), PAC-ACT .zip, or exported .onnx")
     ev.add_argument("--compare", nargs="+", default=None, help="several policies, side by side")
     ev.add_argument("--episodes", type=int, default=50, help="episodes per seed")
     ev.add_argument("--seeds", type=int, nargs="+", default=[22, 32, 42])
@@ -209,15 +217,20 @@ def build_parser() -> argparse.ArgumentParser:
 
     ex = sub.add_parser(
         "export",
-        help="write a PAC-ACT model's actor back as a LeRobot ACT checkpoint",
+        help="write a PAC-ACT model's actor back as a LeRobot ACT checkpoint, or as an ONNX file",
         formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog=(
-            "example:\n"
-            "  pacact export --model logs/pac_ppo/MetalTouch-Contour-v0_s0/final_model.zip --out runs/act_ft"
+            "examples:\n"
+            "  pacact export --model logs/pac_ppo/MetalTouch-Contour-v0_s0/final_model.zip --out runs/act_ft\n"
+            "  pacact export --format onnx --model logs/.../final_model.zip --out runs/actor.onnx"
         ),
     )
-    ex.add_argument("--model", required=True, help="PAC-ACT .zip")
-    ex.add_argument("--out", required=True, help="checkpoint folder to write")
+    ex.add_argument("--model", required=True,
+                    help="PAC-ACT .zip (with --format onnx also a LeRobot ACT checkpoint folder)")
+    ex.add_argument("--out", required=True, help="checkpoint folder to write (lerobot), or an .onnx file (onnx)")
+    ex.add_argument("--format", choices=("lerobot", "onnx"), default="lerobot",
+                    help="lerobot: a LeRobot ACT checkpoint; onnx: the deployed actor for ONNX Runtime "
+                         "(raw observation in, env-unit chunk out) + a JSON of its inputs, output and c")
     ex.add_argument("--overwrite", action="store_true")
     ex.set_defaults(func=_export)
 

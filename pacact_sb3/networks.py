@@ -153,10 +153,12 @@ def action_scale(unnormalizer, action_dim: int) -> Tensor:
     return (inverse(one, inverse=True) - inverse(zero, inverse=True))[0]
 
 
-def encode_observation(act: nn.Module, batch: dict[str, Tensor]) -> Tensor:
-    """ACT's transformer-encoder output (S, B, D) for a normalised batch, latent = 0.
+def encoder_inputs(act: nn.Module, batch: dict[str, Tensor], one_backbone_call: bool = False) -> tuple[Tensor, Tensor]:
+    """ACT's transformer-encoder tokens and positional embeddings, both (S, B, D), for a normalised batch,
+    latent = 0. Mirrors ``ACT.forward`` (lerobot 0.6.1) up to ``self.encoder``; tests check it against the model.
 
-    Mirrors ``ACT.forward`` (lerobot 0.6.1) up to ``self.encoder``; tests check it against the full model.
+    :param one_backbone_call: run every camera through the ResNet in one batch (exact: its batch norms are
+        frozen) instead of one call per camera as LeRobot does.
     """
     config = act.config
     state = batch["observation.state"]
@@ -167,13 +169,35 @@ def encode_observation(act: nn.Module, batch: dict[str, Tensor]) -> Tensor:
         tokens.append(act.encoder_robot_state_input_proj(state))
     if config.env_state_feature:
         tokens.append(act.encoder_env_state_input_proj(batch["observation.environment_state"]))
-    for img in batch.get("observation.images", []):
-        features = act.backbone(img)["feature_map"]
+    images = batch.get("observation.images", [])
+    if one_backbone_call and len({img.shape for img in images}) == 1:
+        feature_maps = act.backbone(torch.cat(images))["feature_map"].chunk(len(images))
+    else:
+        feature_maps = [act.backbone(img)["feature_map"] for img in images]
+    for features in feature_maps:
         cam_pos = act.encoder_cam_feat_pos_embed(features).to(dtype=features.dtype)
         features = act.encoder_img_feat_input_proj(features)
         tokens.extend(list(features.flatten(2).permute(2, 0, 1)))  # (h w) b c
         pos.extend(list(cam_pos.flatten(2).permute(2, 0, 1)))
-    return act.encoder(torch.stack(tokens, 0), pos_embed=torch.stack(pos, 0))
+    return torch.stack(tokens, 0), torch.stack(pos, 0)
+
+
+def encode_observation(act: nn.Module, batch: dict[str, Tensor], one_backbone_call: bool = False) -> Tensor:
+    """ACT's transformer-encoder output (S, B, D) for a normalised batch, latent = 0."""
+    tokens, pos = encoder_inputs(act, batch, one_backbone_call)
+    return act.encoder(tokens, pos_embed=pos)
+
+
+def predict_chunk(act: nn.Module, batch: dict[str, Tensor], one_backbone_call: bool = True) -> Tensor:
+    """ACT's action chunk (B, K, d_a) in normalised units at inference (latent = 0): ``ACT.forward`` (lerobot
+    0.6.1) with :func:`encoder_inputs`, pinned against it by the tests."""
+    tokens, pos = encoder_inputs(act, batch, one_backbone_call)
+    encoded = act.encoder(tokens, pos_embed=pos)
+    queries = torch.zeros(act.config.chunk_size, tokens.shape[1], act.config.dim_model, dtype=pos.dtype,
+                          device=pos.device)
+    decoded = act.decoder(queries, encoded, encoder_pos_embed=pos,
+                          decoder_pos_embed=act.decoder_pos_embed.weight.unsqueeze(1))
+    return act.action_head(decoded.transpose(0, 1))
 
 
 def value_mlp(in_dim: int, hidden: tuple[int, ...] = (256, 256)) -> nn.Sequential:

@@ -84,14 +84,18 @@ class SB3Runner:
 
     def act(self, observation: dict[str, np.ndarray]) -> tuple[np.ndarray, bool]:
         decided = not self._queue
-        if decided:
-            chunk, _ = self.model.predict(observation, deterministic=True)
-            self._queue = list(np.asarray(chunk, dtype=np.float32).reshape(self.chunk_size, -1))
+        if decided:  # the deterministic actor μ_θ(s) alone, as deployed (what model.predict returns, less its overhead)
+            with torch.inference_mode():
+                chunk = self.model.policy.actor({k: torch.as_tensor(v) for k, v in observation.items()})
+            space = self.model.action_space  # clipped to the chunk space, as SB3's predict does
+            chunk = np.clip(chunk.cpu().numpy()[0], space.low, space.high).astype(np.float32)
+            self._queue = list(chunk.reshape(self.chunk_size, -1))
         return self._queue.pop(0), decided
 
 
 def load_runner(path: str | Path, device: str = "cpu", name: str | None = None) -> LeRobotACTRunner | SB3Runner:
-    """A runner for a LeRobot ACT checkpoint folder (or ``lerobot-train`` output) or a PAC-ACT (SB3) ``.zip``."""
+    """A runner for a LeRobot ACT checkpoint folder (or ``lerobot-train`` output), a PAC-ACT (SB3) ``.zip`` or an
+    exported ``.onnx`` actor."""
     path = Path(path)
     if not path.exists():
         raise FileNotFoundError(f"no policy at {path}")
@@ -99,4 +103,8 @@ def load_runner(path: str | Path, device: str = "cpu", name: str | None = None) 
         return LeRobotACTRunner(path, name=name, device=device)
     if path.suffix == ".zip":
         return SB3Runner(path, name=name, device=device)
-    raise ValueError(f"{path} is neither a LeRobot checkpoint folder (config.json) nor a PAC-ACT .zip")
+    if path.suffix == ".onnx":
+        from ..deploy import OnnxRunner
+
+        return OnnxRunner(path, name=name)
+    raise ValueError(f"{path} is neither a LeRobot checkpoint folder (config.json), a PAC-ACT .zip nor an .onnx actor")
