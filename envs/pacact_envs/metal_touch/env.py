@@ -2,8 +2,8 @@
 
 Observation (LeRobot feature keys): ``observation.state`` (6 joint angles, rad), ``observation.images.front``
 and ``observation.images.wrist`` (H x W x 3 uint8), optionally ``observation.environment_state`` (the
-part's position, m). Action: 6 absolute joint-position targets (rad) at 10 Hz. The 6-axis F/T reading is in
-``info``, never in the observation.
+part's position, m). Action: 6 absolute joint-position targets (rad) at 10 Hz, clipped to the joint range
+(``info["action_clipped"]`` says when). The 6-axis F/T reading is in ``info``, never in the observation.
 """
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ import numpy as np
 from gymnasium import spaces
 
 from ..info import step_info
+from ..rendering import make_renderer
 from .scene import CAMERA_NAMES, JOINT_NAMES, JOINT_RANGE, REGION_NAMES, SceneGeometry, build_spec, region_geom_ids
 from .tasks import get_task
 
@@ -170,7 +171,9 @@ class MetalTouchEnv(gym.Env):
             info = self._info(self._read_force_torque(), {}, unstable=False, invalid=True)
             return self._observation(render=False), 0.0, False, True, info
 
-        self.data.ctrl[:] = np.clip(action, *JOINT_RANGE)
+        # Targets beyond the joint range are clipped; the reward (smoothness) sees the executed, clipped target.
+        requested, action = action, np.clip(action, *JOINT_RANGE)
+        self.data.ctrl[:] = action
         # MuJoCo flags bad qpos/qvel/qacc with a warning and auto-resets mjData (which also zeroes the
         # counters before re-counting): clear them first, so that any count after the step means "unstable".
         for warning in _INSTABILITY_WARNINGS:
@@ -186,7 +189,8 @@ class MetalTouchEnv(gym.Env):
         reward = float(sum(terms.values()))
         self._prev_action = action
         self._prev_tip = self.tip_position.copy()
-        info = self._info(force_torque, terms, unstable=unstable, invalid=False)
+        info = self._info(force_torque, terms, unstable=unstable, invalid=False,
+                          clipped=bool(np.any(action != requested)))
         return self._observation(render=self.render_observations), reward, success and not unstable, unstable, info
 
     def render(self) -> np.ndarray | None:
@@ -196,7 +200,7 @@ class MetalTouchEnv(gym.Env):
 
     def close(self) -> None:
         if self._renderer is not None:
-            self._renderer.close()  # explicit close: renderers left to the GC print EGL errors at exit
+            self._close_renderer()  # explicit close: renderers left to the GC print EGL errors at exit
             self._renderer = None
 
     # ------------------------------------------------------------------------------------------- physics
@@ -265,12 +269,13 @@ class MetalTouchEnv(gym.Env):
 
     def _render_camera(self, camera: str) -> np.ndarray:
         if self._renderer is None:
-            self._renderer = mujoco.Renderer(self.model, self.image_size, self.image_size)
+            self._renderer, self._close_renderer = make_renderer(self, self.model, self.image_size)
         self._renderer.update_scene(self.data, camera=camera, scene_option=self._scene_option)
         return self._renderer.render().copy()
 
-    def _info(self, force_torque: np.ndarray, terms: dict, unstable: bool, invalid: bool) -> dict[str, Any]:
+    def _info(self, force_torque: np.ndarray, terms: dict, unstable: bool, invalid: bool,
+              clipped: bool = False) -> dict[str, Any]:
         info = step_info(force_torque, int(self.touched.sum()), bool(self.touched.all()), unstable, invalid)
         info.update(force_violation=info["f_total"] > FORCE_RANGE[1], regions_touched=self.touched.copy(),
-                    reward_terms=terms)
+                    reward_terms=terms, action_clipped=clipped)
         return info

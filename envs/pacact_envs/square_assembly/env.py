@@ -26,6 +26,7 @@ from gymnasium's ``np_random``, so a seed always gives the same episode. Cameras
 from __future__ import annotations
 
 import logging
+import weakref
 from typing import Any
 
 import gymnasium as gym
@@ -35,6 +36,7 @@ from gymnasium import spaces
 
 from .. import SQUARE_EPISODE_STEPS as EPISODE_STEPS  # default horizon (the registered max_episode_steps)
 from ..info import step_info
+from ..rendering import make_renderer
 
 # Env camera name -> robosuite camera name.
 CAMERAS = {"agentview": "agentview", "eye_in_hand": "robot0_eye_in_hand"}
@@ -192,6 +194,7 @@ class SquareAssemblyEnv(gym.Env):
 
         self.render_observations = True  # False: step() skips rendering (ChunkStepWrapper's inner steps)
         self._renderers: dict[int, mujoco.Renderer] = {}
+        self._renderer_finalizers: list[weakref.finalize] = []
         self._scene_option = self._prepare_rendering()
 
         state_high = np.array([3, 3, 3, 1, 1, 1, 1, 0.1, 0.1], dtype=np.float32)
@@ -255,9 +258,10 @@ class SquareAssemblyEnv(gym.Env):
         return self._render_camera("agentview", self.render_size)
 
     def close(self) -> None:
-        for renderer in self._renderers.values():
-            renderer.close()  # explicit close: renderers left to the GC print EGL errors at exit
+        for finalizer in self._renderer_finalizers:
+            finalizer()  # explicit close: renderers left to the GC print EGL errors at exit
         self._renderers.clear()
+        self._renderer_finalizers.clear()
         self._env.close()
 
     # ------------------------------------------------------------------------------------------ state
@@ -383,7 +387,9 @@ class SquareAssemblyEnv(gym.Env):
     def _render_camera(self, camera: str, size: int) -> np.ndarray:
         renderer = self._renderers.get(size)
         if renderer is None:
-            renderer = self._renderers[size] = mujoco.Renderer(self.model, size, size)
+            renderer, close = make_renderer(self, self.model, size)  # closed at exit too if never closed
+            self._renderers[size] = renderer
+            self._renderer_finalizers.append(close)
         # mujoco.Renderer returns row 0 at the top (robosuite's own renders are upside down, OpenGL order).
         renderer.update_scene(self.data, camera=CAMERAS[camera], scene_option=self._scene_option)
         return renderer.render().copy()
