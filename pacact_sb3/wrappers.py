@@ -51,8 +51,8 @@ class ChunkStepWrapper(gym.Wrapper):
         box = env.action_space
         if not isinstance(box, spaces.Box) or len(box.shape) != 1:
             raise ValueError(f"ChunkStepWrapper needs a 1-D Box action space, got {box}")
-        if int(chunk_size) < 1:
-            raise ValueError(f"chunk_size must be >= 1, got {chunk_size}")
+        if isinstance(chunk_size, bool) or not isinstance(chunk_size, int | np.integer) or chunk_size < 1:
+            raise ValueError(f"chunk_size must be an integer >= 1, got {chunk_size!r}")
         self.chunk_size = int(chunk_size)
         self.beta2 = float(beta2)
         self.step_action_dim = box.shape[0]
@@ -94,7 +94,12 @@ class ChunkStepWrapper(gym.Wrapper):
             return self.baseline.predict(obs)[0].cpu().numpy()
 
     def step(self, action: np.ndarray) -> tuple[Any, float, bool, bool, dict]:
-        chunk = np.asarray(action, dtype=np.float64).reshape(self.chunk_size, self.step_action_dim)
+        chunk = np.asarray(action, dtype=np.float64)
+        size = self.chunk_size * self.step_action_dim
+        if chunk.size != size:
+            raise ValueError(f"a chunk action has c·d_a = {self.chunk_size}·{self.step_action_dim} = {size} values "
+                             f"(shape ({size},)), got shape {chunk.shape}")
+        chunk = chunk.reshape(self.chunk_size, self.step_action_dim)
         penalty = 0.0
         if self.baseline is not None:
             # Eq. (9) (r'_t): β2·‖a − μ_base(s)‖², executed chunk vs baseline (see the module docstring)

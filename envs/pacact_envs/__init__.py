@@ -41,3 +41,15 @@ if SQUARE_ASSEMBLY_ID not in registry:
         entry_point="pacact_envs.square_assembly.env:SquareAssemblyEnv",
         max_episode_steps=SQUARE_EPISODE_STEPS,
     )
+
+PACACT_ENV_IDS = (*METAL_TOUCH_IDS, SQUARE_ASSEMBLY_ID)
+
+
+def check_env_id(env_id: str) -> None:
+    """Refuse an env id gymnasium does not know, listing this package's ids (gymnasium's own message suggests
+    the nearest registered name, e.g. "Hopper", whatever the user meant).
+
+    :raises ValueError: naming ``env_id`` and the registered Metal Touch / Square Assembly ids.
+    """
+    if env_id not in registry:
+        raise ValueError(f"unknown env id {env_id!r}; registered here: {', '.join(PACACT_ENV_IDS)}")
