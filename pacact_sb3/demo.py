@@ -32,10 +32,12 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .zoo import packaged_config
+
 if TYPE_CHECKING:
     from .pretrain import PretrainPreset
 
-ZOO_CPU = Path(__file__).resolve().parent.parent / "zoo_configs" / "pac_ppo_cpu.yml"
+ZOO_CPU = packaged_config("pac_ppo_cpu.yml")  # the repository's zoo_configs/, shipped as package data
 FINAL_WINDOW = 0.2  # the paper's ablation table: mean over the last 20% of the evaluations
 
 

@@ -10,6 +10,7 @@ this module mirrors its ``ExperimentManager`` preprocessing for the keys above.
 from __future__ import annotations
 
 import importlib
+import importlib.resources
 import inspect
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -24,14 +25,28 @@ from stable_baselines3.common.utils import ConstantSchedule, LinearSchedule
 ZOO_KEYS = {"n_timesteps", "n_envs", "policy", "policy_kwargs", "env_wrapper", "env_kwargs", "normalize",
             "callback", "frame_stack", "vec_env_wrapper", "monitor_kwargs"}
 SCHEDULE_KEYS = ("learning_rate", "clip_range", "clip_range_vf")
+POSITIVE_INT_KEYS = ("n_timesteps", "n_envs", "n_steps", "batch_size", "n_epochs")
+NUMBER_KEYS = ("gamma", "gae_lambda", "ent_coef", "vf_coef", "max_grad_norm", "beta1", "beta2")
+OPTIONAL_NUMBER_KEYS = ("target_kl", "critic_max_grad_norm")  # a number or None (null)
+UNIT_INTERVAL_KEYS = ("gamma", "gae_lambda")
+# train() sets these itself from its own arguments: a YAML value would collide with them.
+RESERVED_KEYS = {"seed": "set the seed with `pacact train --seed` (train's seed argument), not in the YAML",
+                 "device": "set the device with `pacact train --device`, not in the YAML",
+                 "tensorboard_log": "train() logs to <run folder>/tb; it is not a YAML key",
+                 "verbose": "train() sets verbose itself; it is not a YAML key"}
 
 
 class ZooConfigError(ValueError):
     """A hyperparameter file problem, naming the file, the env section and the key."""
 
     def __init__(self, path: str | Path, section: str | None, key: str | None, problem: str) -> None:
+        self.path, self.section, self.key, self.problem = path, section, key, problem
         where = f"{path}" + (f" [{section}]" if section else "") + (f" key '{key}'" if key else "")
         super().__init__(f"{where}: {problem}")
+
+    def __reduce__(self):
+        # Rebuilt from the constructor's own arguments, so that it survives pickling (process pools).
+        return type(self), (self.path, self.section, self.key, self.problem)
 
 
 @dataclass
@@ -48,6 +63,34 @@ class ZooRun:
     env_wrapper: Callable[[gym.Env], gym.Env] | None
     wrapper_specs: list[tuple[str, dict]] = field(default_factory=list)
     raw: dict[str, Any] = field(default_factory=dict)
+
+
+def packaged_config(name: str) -> Path:
+    """A zoo file shipped with the package (the repository's ``zoo_configs/<name>``), e.g. ``pac_ppo_cpu.yml``.
+
+    :raises FileNotFoundError: naming the shipped files when there is no ``name`` among them.
+    """
+    try:
+        folder = importlib.resources.files("pacact_sb3.zoo_configs")  # installed (wheel or editable)
+    except ModuleNotFoundError:  # a source checkout on sys.path, not installed: the repository's folder
+        folder = Path(__file__).resolve().parent.parent / "zoo_configs"
+    path = Path(str(folder / name))
+    if not path.is_file():
+        shipped = sorted(item.name for item in folder.iterdir() if item.name.endswith(".yml"))
+        raise FileNotFoundError(f"no zoo file {name!r} in the package (it ships {shipped})")
+    return path
+
+
+def resolve_config(path: str | Path) -> Path:
+    """``path`` itself when it exists, else the shipped file of that name when ``path`` is a bare name or
+    ``zoo_configs/<name>`` (so ``-conf zoo_configs/pac_ppo_cpu.yml`` also works outside the repository)."""
+    path = Path(path)
+    if path.exists() or path.parent not in (Path("."), Path("zoo_configs")):
+        return path
+    try:
+        return packaged_config(path.name)
+    except FileNotFoundError:
+        return path
 
 
 def parse_value(text: str) -> Any:
@@ -77,7 +120,7 @@ def algo_parameters(algo_cls: type = PPO) -> set[str]:
 
 
 def read_section(path: str | Path, env_id: str, overrides: dict[str, Any] | None = None) -> dict[str, Any]:
-    path = Path(path)
+    path = resolve_config(path)
     if not path.exists():
         raise ZooConfigError(path, None, None, "file not found")
     try:
@@ -87,6 +130,8 @@ def read_section(path: str | Path, env_id: str, overrides: dict[str, Any] | None
     if not isinstance(sections, dict) or env_id not in sections:
         known = sorted(sections) if isinstance(sections, dict) else []
         raise ZooConfigError(path, env_id, None, f"no section for this env id (sections: {known})")
+    if not isinstance(sections[env_id], dict):
+        raise ZooConfigError(path, env_id, None, f"expected a mapping of keys, got {sections[env_id]!r}")
     return {**sections[env_id], **(overrides or {})}
 
 
@@ -94,10 +139,16 @@ def build_run(path: str | Path, env_id: str, overrides: dict[str, Any] | None = 
               algo_cls: type = PPO) -> ZooRun:
     """Read and preprocess one env section of a zoo file (schedules, policy_kwargs, wrappers)."""
     hyper = read_section(path, env_id, overrides)
-    known = ZOO_KEYS | algo_parameters(algo_cls)
+    known = (ZOO_KEYS | algo_parameters(algo_cls)) - set(RESERVED_KEYS)
     for key in hyper:
+        source = "-params" if key in (overrides or {}) else path  # where the bad value was written
+        if key in RESERVED_KEYS:
+            raise ZooConfigError(source, env_id, key, RESERVED_KEYS[key])
         if key not in known:
-            raise ZooConfigError(path, env_id, key, f"unknown key (known: {sorted(known)})")
+            raise ZooConfigError(source, env_id, key, f"unknown key (known: {sorted(known)})")
+        problem = _type_problem(key, hyper[key])
+        if problem:
+            raise ZooConfigError(source, env_id, key, problem)
     if "n_timesteps" not in hyper:
         raise ZooConfigError(path, env_id, "n_timesteps", "missing")
     if hyper.get("normalize"):
@@ -108,13 +159,14 @@ def build_run(path: str | Path, env_id: str, overrides: dict[str, Any] | None = 
 
     algo_kwargs = {k: v for k, v in hyper.items() if k not in ZOO_KEYS}
     for key in SCHEDULE_KEYS:
-        if key in algo_kwargs:
-            algo_kwargs[key] = _schedule(path, env_id, key, algo_kwargs[key])
+        if algo_kwargs.get(key) is not None:
+            source = "-params" if key in (overrides or {}) else path
+            algo_kwargs[key] = _schedule(source, env_id, key, algo_kwargs[key])
     wrapper_specs = _wrapper_specs(path, env_id, hyper.get("env_wrapper"))
     return ZooRun(
         env_id=env_id,
         n_timesteps=int(float(hyper["n_timesteps"])),
-        n_envs=int(hyper.get("n_envs", 1)),
+        n_envs=int(hyper.get("n_envs", 1)),  # types checked above
         policy=hyper.get("policy", "ACTPolicy"),
         algo_kwargs=algo_kwargs,
         policy_kwargs=_mapping(path, env_id, "policy_kwargs", hyper.get("policy_kwargs", {})),
@@ -123,6 +175,32 @@ def build_run(path: str | Path, env_id: str, overrides: dict[str, Any] | None = 
         wrapper_specs=wrapper_specs,
         raw=hyper,
     )
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+def _type_problem(key: str, value: Any) -> str | None:
+    """What is wrong with the value of a key whose type is known (None when nothing is)."""
+    if key in POSITIVE_INT_KEYS:
+        number = value
+        if key == "n_timesteps" and isinstance(value, str):  # the zoo writes 1e4 (YAML reads that as a string)
+            try:
+                number = float(value)
+            except ValueError:
+                number = value
+        if not (_is_number(number) and float(number).is_integer() and number >= 1):
+            return f"expected a positive integer, got {value!r}"
+    elif key in NUMBER_KEYS or key in OPTIONAL_NUMBER_KEYS:
+        if not (_is_number(value) or (value is None and key in OPTIONAL_NUMBER_KEYS)):
+            return f"expected a number{' or null' if key in OPTIONAL_NUMBER_KEYS else ''}, got {value!r}"
+        if key in UNIT_INTERVAL_KEYS and not 0.0 <= value <= 1.0:
+            return f"expected a number in [0, 1], got {value!r}"
+    elif key in SCHEDULE_KEYS and not (_is_number(value) or isinstance(value, str)
+                                       or (value is None and key == "clip_range_vf")):
+        return f"expected a number or a schedule lin_<value>, got {value!r}"
+    return None
 
 
 def _schedule(path, env_id, key, value):
