@@ -1,16 +1,52 @@
-"""The ``pacact`` command line: one subcommand per step of the pipeline."""
+"""The ``pacact`` command line: one subcommand per step of the pipeline.
+
+An error is one line on stderr, ``pacact <command>: error: <problem>``, with exit status 2 for bad input
+(as argparse's own) and 1 for anything else; ``pacact --debug ...`` or ``PACACT_DEBUG=1`` shows the traceback.
+"""
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
+import tempfile
+from pathlib import Path
 
 from .demo import DemoConfig
+
+# Errors in what the user gave (arguments, files, hyperparameters): exit status 2, like argparse's.
+BAD_INPUT_ERRORS: tuple[type[BaseException], ...] = (ValueError, TypeError, FileNotFoundError, FileExistsError,
+                                                     NotADirectoryError, IsADirectoryError, PermissionError)
+
+
+class UsageError(ValueError):
+    """A bad command line, found after parsing (exit status 2)."""
+
+
+def _check_env_id(env_id: str) -> None:
+    from pacact_envs import check_env_id
+
+    check_env_id(env_id)
+
+
+def _writable_folder(path: str | Path, option: str) -> None:
+    """Refuse an output folder that cannot be created or written, before any work (``option`` names the flag)."""
+    path = Path(path).expanduser().absolute()
+    if path.exists() and not path.is_dir():
+        raise UsageError(f"{option} {path} is a file, not a folder")
+    parent = path
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir():
+        raise UsageError(f"{option} {path} cannot be created: {parent} is a file")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise UsageError(f"{option} {path} cannot be written: no write permission in {parent}")
 
 
 def _collect(args: argparse.Namespace) -> int:
     from pacact_envs.recording import record_dataset
 
+    _check_env_id(args.env)
     summary = record_dataset(
         env_id=args.env,
         episodes=args.episodes,
@@ -54,16 +90,28 @@ def _eval(args: argparse.Namespace) -> int:
 
     paths = args.compare or [args.policy]
     if not paths or paths == [None]:
-        raise SystemExit("pacact eval: give --policy PATH or --compare PATH [PATH ...]")
-    results = []
-    for path in paths:
-        runner = load_runner(path, device=args.device)
-        results.append(
-            evaluate(
-                runner, args.env, seeds=args.seeds, episodes=args.episodes, max_steps=args.max_steps,
-                video_dir=args.out, video_episodes=args.videos,
-            )
-        )
+        raise UsageError("give --policy PATH or --compare PATH [PATH ...]")
+    if args.episodes < 1:
+        raise UsageError(f"--episodes must be >= 1, got {args.episodes}")
+    if args.max_steps is not None and args.max_steps < 1:
+        raise UsageError(f"--max-steps must be >= 1, got {args.max_steps}")
+    if args.videos < 0:
+        raise UsageError(f"--videos must be >= 0, got {args.videos}")
+    _check_env_id(args.env)
+    _writable_folder(args.out, "--out")
+    missing = [path for path in paths if not Path(path).exists()]
+    if missing:
+        raise FileNotFoundError(f"no policy at {', '.join(missing)}")
+    runners = [load_runner(path, device=args.device) for path in paths]  # every policy loads before any episode
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryFile(dir=out):  # writable (also where permissions are not the whole story)
+        pass
+    results = [
+        evaluate(runner, args.env, seeds=args.seeds, episodes=args.episodes, max_steps=args.max_steps,
+                 video_dir=args.out, video_episodes=args.videos)
+        for runner in runners
+    ]
     report = write_report(results, args.out)
     print(markdown_tables(results))
     print(f"report: {report}")
@@ -74,6 +122,7 @@ def _train(args: argparse.Namespace) -> int:
     from .train import train
     from .zoo import parse_overrides
 
+    _check_env_id(args.env)
     final = train(
         env_id=args.env, conf=args.conf, pretrained=args.pretrained, log_folder=args.log_folder, algo=args.algo,
         seed=args.seed, params=parse_overrides(args.params), n_timesteps=args.n_timesteps,
@@ -87,6 +136,8 @@ def _train(args: argparse.Namespace) -> int:
 def _export(args: argparse.Namespace) -> int:
     from .pac_ppo import PACPPO
 
+    if not Path(args.model).is_file():  # SB3 would look for <model>.zip
+        raise FileNotFoundError(f"no PAC-ACT model at {args.model}")
     model = PACPPO.load(args.model, device="cpu")
     out = model.export_lerobot(args.out, overwrite=args.overwrite)
     print(f"LeRobot ACT checkpoint written to {out} (load it with ACTPolicy.from_pretrained)")
@@ -106,7 +157,10 @@ def _demo(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="pacact", description=__doc__)
+    parser = argparse.ArgumentParser(prog="pacact", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--debug", action="store_true",
+                        help="show the traceback of an error (also: environment variable PACACT_DEBUG=1)")
     sub = parser.add_subparsers(dest="command", required=True)
 
     collect = sub.add_parser(
@@ -254,8 +308,28 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run one ``pacact`` command; return its exit status (errors: one line on stderr, see the module doc).
+
+    :param argv: the arguments (default: ``sys.argv[1:]``).
+    """
     args = build_parser().parse_args(argv)
-    return args.func(args)
+    if args.debug or os.environ.get("PACACT_DEBUG", "") not in ("", "0"):
+        return args.func(args)  # errors propagate with their traceback
+    try:
+        return args.func(args)
+    except BAD_INPUT_ERRORS as err:
+        print(f"pacact {args.command}: error: {_message(err)}", file=sys.stderr)
+        return 2
+    except Exception as err:
+        print(f"pacact {args.command}: error: {type(err).__name__}: {_message(err)} (run `pacact --debug "
+              f"{args.command} ...` for the traceback)", file=sys.stderr)
+        return 1
+
+
+def _message(err: BaseException) -> str:
+    """The exception's text (a KeyError's is its key, quoted), or its type when it has none."""
+    text = str(err.args[0]) if isinstance(err, KeyError) and err.args else str(err)
+    return text or type(err).__name__
 
 
 if __name__ == "__main__":

@@ -219,9 +219,36 @@ def check_features_fit_env(
                 f"make the env with {env_kwargs_from_features(input_features)}"
             )
         if tuple(feature.shape) != env_shapes[key]:
+            other = " (this policy was trained for another env)" if key in (ACTION, OBS_STATE) else ""
             raise ValueError(
-                f"{key!r}: the policy expects shape {tuple(feature.shape)}, the env gives {env_shapes[key]}"
+                f"{key!r}: the policy expects shape {tuple(feature.shape)}, the env gives {env_shapes[key]}{other}"
             )
+
+
+def check_dataset_folder(root: str | os.PathLike) -> None:
+    """Check that a local LeRobotDataset (v3) folder is complete before anything reads it (LeRobot would look for
+    the missing parts on the hub and fail with an "offline mode" error).
+
+    :param root: the dataset folder.
+    :raises FileNotFoundError: naming the folder and what is missing from it.
+    """
+    root = Path(root)
+    if not root.is_dir():
+        raise FileNotFoundError(f"dataset folder {root} does not exist" if not root.exists() else
+                                f"dataset {root} is not a folder")
+    missing = [name for name in ("meta/info.json", "meta/stats.json", "meta/tasks.parquet")
+               if not (root / name).is_file()]
+    if not any((root / "meta" / "episodes").glob("*/*.parquet")):
+        missing.append("meta/episodes/*/*.parquet")
+    if not any((root / "data").glob("*/*.parquet")):
+        missing.append("data/*/*.parquet")
+    if (root / "meta" / "info.json").is_file():
+        features = json.loads((root / "meta" / "info.json").read_text()).get("features", {})
+        missing += [f"videos/{key}/*/*.mp4" for key, feature in features.items()
+                    if feature.get("dtype") == "video" and not any((root / "videos" / key).glob("*/*.mp4"))]
+    if missing:
+        raise FileNotFoundError(f"dataset folder {root} is incomplete (not a LeRobot dataset?): missing "
+                                f"{', '.join(missing)}")
 
 
 def check_dataset_matches_env(
@@ -296,6 +323,7 @@ def load_act_checkpoint(
     :param device: device of the policy and of the preprocessor's output.
     :return: ``(policy, preprocessor, postprocessor)``; the policy is in eval mode.
     :raises FileNotFoundError: if ``path`` is not a complete checkpoint.
+    :raises ValueError: if the weights do not have the shapes ``config.json`` describes.
     """
     from lerobot.configs.policies import PreTrainedConfig
     from lerobot.policies.act.modeling_act import ACTPolicy
@@ -311,7 +339,14 @@ def load_act_checkpoint(
     config.device = device
     # The weights come from model.safetensors: never ask torchvision for ImageNet weights (no network here).
     config.pretrained_backbone_weights = None
-    policy = ACTPolicy.from_pretrained(path, config=config, local_files_only=True)
+    try:
+        policy = ACTPolicy.from_pretrained(path, config=config, local_files_only=True)
+    except RuntimeError as err:
+        if "size mismatch" not in str(err):
+            raise
+        first = next(line.strip() for line in str(err).splitlines() if "size mismatch" in line)
+        raise ValueError(f"{path}: config.json and model.safetensors disagree (was config.json edited?): "
+                         f"{first}") from err
     preprocessor, postprocessor = make_pre_post_processors(
         config, pretrained_path=str(path), preprocessor_overrides={"device_processor": {"device": device}}
     )

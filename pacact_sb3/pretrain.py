@@ -26,6 +26,7 @@ import torch
 from pacact_envs.recording import RENDERING_FILE
 
 from .lerobot_bridge import (
+    check_dataset_folder,
     check_dataset_matches_env,
     load_act_checkpoint,
     policy_features_from_dataset,
@@ -295,9 +296,7 @@ def pretrain(
     if steps is not None and (isinstance(steps, bool) or not isinstance(steps, int) or steps < 1):
         raise ValueError(f"steps must be an integer >= 1, got {steps!r}")
     dataset_root = Path(dataset_root).expanduser().absolute()
-    if not (dataset_root / "meta" / "info.json").is_file():
-        what = "does not exist" if not dataset_root.exists() else "is not a LeRobot dataset (no meta/info.json)"
-        raise FileNotFoundError(f"dataset folder {dataset_root} {what}")
+    check_dataset_folder(dataset_root)
     out_dir = Path(out_dir).expanduser().absolute()
     if out_dir.exists() and not overwrite:
         raise FileExistsError(f"{out_dir} already exists; pass overwrite=True to replace it")
@@ -309,6 +308,10 @@ def pretrain(
     if resume:  # the interrupted run's hyperparameters and seed; only the total step count may change
         run = _read_json(last / "training_state" / RUN_FILE)
         cfg, seed = PretrainPreset(**run["preset"]), run["seed"]
+        done = _read_json(last / "training_state" / "training_step.json")["step"]  # LeRobot's TRAINING_STEP
+        if steps is not None and steps < done:
+            raise ValueError(f"the checkpoint {last} is already at {done} steps: resume with steps >= {done} "
+                             f"(got {steps}), or start over (resume=False, overwrite=True)")
     if steps is not None:
         cfg = replace(cfg, steps=steps)
     if not resume and (train_dir / "checkpoints").exists():

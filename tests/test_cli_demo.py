@@ -89,7 +89,7 @@ def test_pretrain_eval_train_subcommands(demo_run, tmp_path):
                  "--steps", "2"]) == 0
     assert (act / "model.safetensors").exists()
     with pytest.raises(FileExistsError):  # never overwrites a checkpoint unless asked
-        main(["pretrain", "--dataset", str(run / "dataset"), "--preset", "tiny", "--out", str(act)])
+        main(["--debug", "pretrain", "--dataset", str(run / "dataset"), "--preset", "tiny", "--out", str(act)])
 
     final = run / "logs" / "pac_ppo" / f"{ENV_ID}_s0" / "final_model.zip"
     out = tmp_path / "eval"
@@ -105,7 +105,7 @@ def test_pretrain_eval_train_subcommands(demo_run, tmp_path):
 
 def test_eval_rejects_a_policy_that_does_not_exist(tmp_path):
     with pytest.raises(FileNotFoundError, match="no policy"):
-        main(["eval", "--env", ENV_ID, "--policy", str(tmp_path / "missing"), "--episodes", "1"])
+        main(["--debug", "eval", "--env", ENV_ID, "--policy", str(tmp_path / "missing"), "--episodes", "1"])
 
 
 def test_eval_refuses_a_checkpoint_that_does_not_fit_the_env(tmp_path):
@@ -113,7 +113,8 @@ def test_eval_refuses_a_checkpoint_that_does_not_fit_the_env(tmp_path):
 
     wide = make_tiny_checkpoint(tmp_path / "wide", cameras=(), environment_state=True, action_dim=7)
     with pytest.raises(ValueError, match=r"'action': the policy expects shape \(7,\), the env gives \(6,\)"):
-        main(["eval", "--env", ENV_ID, "--policy", str(wide), "--episodes", "1", "--out", str(tmp_path / "e")])
+        main(["--debug", "eval", "--env", ENV_ID, "--policy", str(wide), "--episodes", "1", "--out",
+              str(tmp_path / "e")])
 
 
 def test_eval_writes_videos(demo_run, tmp_path):

@@ -204,5 +204,5 @@ def test_cli_collect_camera_choice(tmp_path, offline):
     ds = LeRobotDataset(REPO_ID, root=state)
     assert ds.meta.video_keys == [] and "observation.environment_state" in ds.features
     with pytest.raises(ValueError, match="unknown camera"):
-        main([*base, "--root", str(tmp_path / "bad"), "--cameras", "agentview"])
+        main(["--debug", *base, "--root", str(tmp_path / "bad"), "--cameras", "agentview"])
     assert not (tmp_path / "bad").exists()

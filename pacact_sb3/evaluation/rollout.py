@@ -38,6 +38,9 @@ class PolicyRunner(Protocol):
     def env_kwargs(self) -> dict:
         """Env constructor arguments the policy was trained with (cameras, image size, ...)."""
 
+    def features(self) -> tuple[dict, dict]:
+        """``(inputs the policy reads, outputs)``: LeRobot ``PolicyFeature`` s by key."""
+
     def check_env(self, env: gym.Env) -> None:
         """Raise ValueError naming the mismatch if the policy does not fit the env."""
 
@@ -110,11 +113,19 @@ def evaluate(
     :param max_steps: step limit of an episode (default: :func:`default_max_steps`).
     :param video_dir: where to write MP4s of the first ``video_episodes`` episodes (front camera).
     """
+    from pacact_envs import check_env_id
+
+    check_env_id(env_id)
+    if episodes < 1 or not seeds:
+        raise ValueError(f"evaluation needs episodes >= 1 and at least one seed, got {episodes} and {seeds}")
     max_steps = default_max_steps(env_id) if max_steps is None else int(max_steps)
     kwargs = {**runner.env_kwargs(), **(env_kwargs or {})}
     if video_episodes:
         kwargs["render_mode"] = "rgb_array"
-    env = gym.make(env_id, max_episode_steps=max_steps, **kwargs)
+    try:
+        env = gym.make(env_id, max_episode_steps=max_steps, **kwargs)
+    except (ValueError, TypeError) as err:  # e.g. the policy's cameras are not this env's
+        raise ValueError(_another_env(runner, env_id) or str(err)) from err
     runner.check_env(env)
     records, decision_seconds = [], []
     try:
@@ -139,6 +150,28 @@ def evaluate(
         peak_cuda_mb=_peak_cuda_mb(),
         max_steps=max_steps,
     )
+
+
+def _another_env(runner: PolicyRunner, env_id: str) -> str | None:
+    """The message for a policy trained on another env (its action or state size is not ``env_id``'s), else
+    None. Compared on ``env_id`` made without cameras, since the policy's cameras may not exist there."""
+    from ..lerobot_bridge import ACTION, OBS_STATE
+
+    inputs, outputs = runner.features()
+    try:
+        probe = gym.make(env_id, cameras=())
+    except Exception:  # an env without a cameras argument: nothing to compare with
+        return None
+    try:
+        env_action, env_state = tuple(probe.action_space.shape), tuple(probe.observation_space[OBS_STATE].shape)
+    finally:
+        probe.close()
+    action, state = tuple(outputs[ACTION].shape), tuple(inputs[OBS_STATE].shape) if OBS_STATE in inputs else None
+    if action == env_action and state in (None, env_state):
+        return None
+    return (f"this policy was trained for another env: it outputs actions of size {action[0]} and reads "
+            f"{sorted(inputs)} ({OBS_STATE} {state}), but {env_id} takes actions of size {env_action[0]} "
+            f"({OBS_STATE} {env_state})")
 
 
 def _run_episode(env: gym.Env, runner: PolicyRunner, seed: int, frames: list | None):

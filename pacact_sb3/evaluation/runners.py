@@ -36,8 +36,12 @@ class LeRobotACTRunner:
     def env_kwargs(self) -> dict:
         return checkpoint_env_kwargs(self.policy.config.input_features, self.path)
 
+    def features(self) -> tuple[dict, dict]:
+        """``(inputs ACT reads, outputs)`` of the policy, LeRobot ``PolicyFeature`` s by key."""
+        return act_read_features(self.policy.config), dict(self.policy.config.output_features)
+
     def check_env(self, env: gym.Env) -> None:
-        check_features_fit_env(act_read_features(self.policy.config), self.policy.config.output_features, env)
+        check_features_fit_env(*self.features(), env)
 
     def reset(self) -> None:
         self.policy.reset()
@@ -74,9 +78,13 @@ class SB3Runner:
         return checkpoint_env_kwargs(self.model.policy.lerobot_config.input_features,
                                      self.model.policy.pretrained_path)
 
-    def check_env(self, env: gym.Env) -> None:
+    def features(self) -> tuple[dict, dict]:
+        """``(inputs ACT reads, outputs)`` of the policy's ACT, LeRobot ``PolicyFeature`` s by key."""
         config = self.model.policy.lerobot_config
-        check_features_fit_env(act_read_features(config), config.output_features, env)
+        return act_read_features(config), dict(config.output_features)
+
+    def check_env(self, env: gym.Env) -> None:
+        check_features_fit_env(*self.features(), env)
 
     def reset(self) -> None:
         self._queue = []
