@@ -1,7 +1,8 @@
 """The ``pacact`` command line: one subcommand per step of the pipeline.
 
 An error is one line on stderr, ``pacact <command>: error: <problem>``, with exit status 2 for bad input
-(as argparse's own) and 1 for anything else; ``pacact --debug ...`` or ``PACACT_DEBUG=1`` shows the traceback.
+(as argparse's own) and 1 for anything else (130 after Ctrl-C); ``pacact --debug ...`` or ``PACACT_DEBUG=1``
+shows the traceback.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ from pathlib import Path
 from .demo import DemoConfig
 
 # Errors in what the user gave (arguments, files, hyperparameters): exit status 2, like argparse's.
-BAD_INPUT_ERRORS: tuple[type[BaseException], ...] = (ValueError, TypeError, FileNotFoundError, FileExistsError,
+BAD_INPUT_ERRORS: tuple[type[BaseException], ...] = (ValueError, FileNotFoundError, FileExistsError,
                                                      NotADirectoryError, IsADirectoryError, PermissionError)
 
 
@@ -317,6 +318,9 @@ def main(argv: list[str] | None = None) -> int:
         return args.func(args)  # errors propagate with their traceback
     try:
         return args.func(args)
+    except KeyboardInterrupt:  # what was saved has been said (e.g. train's checkpoint); no traceback
+        print(f"pacact {args.command}: interrupted", file=sys.stderr)
+        return 130
     except BAD_INPUT_ERRORS as err:
         print(f"pacact {args.command}: error: {_message(err)}", file=sys.stderr)
         return 2

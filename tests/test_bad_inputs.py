@@ -141,6 +141,17 @@ def test_unexpected_error_exits_1_and_names_its_type(monkeypatch, capsys):
     assert "RuntimeError: disk on fire" in err and "--debug" in err
 
 
+def test_ctrl_c_exits_130_without_a_traceback(monkeypatch, capsys):
+    import pacact_sb3.cli as cli
+
+    def interrupted(args):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(cli, "_export", interrupted)
+    assert main(["export", "--model", "m.zip", "--out", "o"]) == 130
+    assert capsys.readouterr().err.strip() == "pacact export: interrupted"
+
+
 # ---------------------------------------------------------------------------- 9: before the work
 def test_eval_checks_out_episodes_and_every_policy_before_any_episode(tmp_path, ckpt, capsys, monkeypatch):
     import pacact_sb3.evaluation.rollout as rollout
