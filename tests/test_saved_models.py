@@ -1,7 +1,14 @@
 """What is saved stays usable and is never lost by mistake: standalone zips, atomic saves, resume, reruns,
 ``--overwrite`` that replaces only checkpoints."""
 
+import json
+import os
 import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -174,7 +181,7 @@ def test_non_positive_step_counts_are_refused(conf, tmp_path, steps):
     assert not (tmp_path / "logs").exists()
 
 
-def test_overwrite_replaces_only_a_checkpoint(trained_zip, tmp_path):
+def test_overwrite_replaces_only_a_checkpoint(trained_zip, tmp_path, capsys):
     path, _ = trained_zip
     dataset = tmp_path / "dataset"
     main(["collect", "--env", ENV_ID, "--episodes", "1", "--root", str(dataset), "--cameras",
@@ -189,8 +196,8 @@ def test_overwrite_replaces_only_a_checkpoint(trained_zip, tmp_path):
                         for p in [target, *target.rglob("*")] if p.is_file())
         with pytest.raises(FileExistsError, match=what):
             pretrain(dataset, target, preset="tiny", overwrite=True, progress=False)
-        with pytest.raises(FileExistsError, match=what):
-            main(["export", "--model", str(path), "--out", str(target), "--overwrite"])
+        assert main(["export", "--model", str(path), "--out", str(target), "--overwrite"]) == 2
+        assert what in capsys.readouterr().err
         after = sorted((p.relative_to(tmp_path), p.read_bytes() if p.is_file() else b"")
                        for p in [target, *target.rglob("*")] if p.is_file())
         assert after == before
@@ -199,3 +206,52 @@ def test_overwrite_replaces_only_a_checkpoint(trained_zip, tmp_path):
     main(["export", "--model", str(path), "--out", str(exported), "--overwrite"])  # a checkpoint: replaced
     assert (exported / "model.safetensors").is_file()
 
+
+
+# --------------------------------------------------------------------------------- killed mid-work (SIGKILL)
+def _killed_when(command: list[str], ready, cwd: Path, timeout: float = 240.0) -> None:
+    """Start ``command`` (a Python process), SIGKILL it once ``ready()`` holds (it must still be running)."""
+    process = subprocess.Popen([sys.executable, "-c", *command], cwd=cwd, stdout=subprocess.DEVNULL,
+                               stderr=subprocess.PIPE, env={**os.environ, "OMP_NUM_THREADS": "1"})
+    deadline = time.monotonic() + timeout
+    while not ready():
+        assert process.poll() is None, f"finished before it could be killed: {process.stderr.read()[-2000:]}"
+        assert time.monotonic() < deadline, "never got ready"
+        time.sleep(0.05)
+    process.send_signal(signal.SIGKILL)
+    process.wait()
+
+
+def test_collection_killed_leaves_no_dataset_that_looks_complete(tmp_path):
+    root = tmp_path / "dataset"
+    code = ("from pacact_sb3.cli import main; "
+            f"main(['collect', '--env', '{ENV_ID}', '--episodes', '200', '--root', '{root}', '--cameras'])")
+    def writing():  # LeRobot has started writing episodes into the staging folder
+        return any((p / "dataset" / "meta").exists() for p in tmp_path.glob("dataset.partial-*"))
+
+    _killed_when([code], writing, tmp_path)
+    assert not root.exists()
+    main(["collect", "--env", ENV_ID, "--episodes", "1", "--root", str(root), "--cameras"])
+    assert (root / "meta" / "info.json").is_file()
+
+
+def test_pretrain_and_train_killed_resume(conf, tmp_path):
+    dataset = tmp_path / "dataset"
+    main(["collect", "--env", ENV_ID, "--episodes", "1", "--root", str(dataset), "--cameras", "--environment-state"])
+    out = tmp_path / "act"
+    code = ("from dataclasses import replace; from pacact_sb3.pretrain import PRESETS, pretrain; "
+            f"pretrain('{dataset}', '{out}', preset=replace(PRESETS['tiny'], steps=2000, save_freq=2), progress=False)")
+    last = tmp_path / "act.training" / "checkpoints" / "last"
+    _killed_when([code], lambda: last.exists(), tmp_path)
+    assert not out.exists()
+    pretrain(dataset, out, preset="tiny", steps=6, resume=True, progress=False)
+    assert json.loads((out / "pretrain_info.json").read_text())["steps"] == 6
+
+    log = tmp_path / "logs"
+    code = ("from pacact_sb3.train import train; "
+            f"train('{ENV_ID}', '{conf}', pretrained='{out}', log_folder='{log}', n_timesteps=100000, save_freq=8, "
+            "eval_freq=0, progress_bar=False, verbose=0)")
+    checkpoints = log / "pac_ppo" / f"{ENV_ID}_s0" / "checkpoints"
+    _killed_when([code], lambda: checkpoints.exists() and any(checkpoints.glob("rl_model_*.zip")), tmp_path)
+    resumed = PACPPO.load(_run(conf, out, log, save_freq=8, n_timesteps=24))
+    assert resumed.num_timesteps == 24
