@@ -3,7 +3,9 @@
 # setup.cfg or this script changed. Resolves the three known conflicts (see README, "Set-up"):
 #   robosuite 1.5.2 is installed --no-deps (its mink==0.0.5 pin wants numpy<2; lerobot needs numpy>=2),
 #   mujoco is pinned to 3.8.1 (robosuite 1.5.2 breaks on mujoco>=3.12),
-#   rl-zoo3 is not installed (it needs huggingface-hub>=2, lerobot 0.6.1 needs <2).
+#   rl-zoo3 2.9.2 and huggingface_sb3 3.0 are installed --no-deps (their huggingface-hub pins, >=2 through
+#   sb3-team-hf-integration and ~=0.8, exclude lerobot 0.6.1's <2; rl-zoo3 uses the Hub only to push/load
+#   from the Hub). Their real needs (optuna, pytablewriter, shimmy, wasabi) are in setup.cfg.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -39,6 +41,6 @@ fi
 [ -x .venv/bin/python ] || "$(find_python312)" -m venv .venv
 .venv/bin/python -m pip install -q --upgrade pip
 .venv/bin/python -m pip install -q -e ".[test,dev]"
-.venv/bin/python -m pip install -q --no-deps robosuite==1.5.2
+.venv/bin/python -m pip install -q --no-deps robosuite==1.5.2 rl_zoo3==2.9.2 huggingface_sb3==3.0
 echo "$want" > "$stamp"
 echo "setup: .venv ready ($(.venv/bin/python --version))"
