@@ -1,4 +1,5 @@
-"""Zoo-style PAC-ACT training runs: YAML section -> vectorised envs -> PACPPO.learn with SB3's callbacks.
+"""Zoo-style PAC-ACT training runs: YAML section (checked, then read by rl-zoo3's ExperimentManager:
+:func:`pacact_sb3.zoo.build_run`) -> vectorised envs -> PACPPO.learn with SB3's callbacks.
 
 Run folder (``<log_folder>/<algo>/<env_id>_s<seed>/``)::
 

@@ -1,10 +1,13 @@
-"""rl-baselines3-zoo hyperparameter files for PAC-ACT, read exactly in the zoo's format.
+"""rl-baselines3-zoo hyperparameter files for PAC-ACT, checked, then read by rl-zoo3's own ExperimentManager.
 
 One section per env id, with the zoo's keys (``n_timesteps``, ``n_envs``, ``policy``, ``policy_kwargs`` as a
 Python-dict string or a mapping, ``env_wrapper`` as ``module.Class`` / ``{module.Class: kwargs}`` / a list of
-those, ``env_kwargs``, ``normalize``, schedules such as ``lin_1e-6``) and otherwise the algorithm's own
-constructor arguments. rl-zoo3 itself cannot be installed beside LeRobot 0.6 (huggingface-hub pins), so
-this module mirrors its ``ExperimentManager`` preprocessing for the keys above.
+those, ``env_kwargs``, schedules such as ``lin_1e-6``) and otherwise the algorithm's own constructor arguments.
+:func:`build_run` first checks the section (each problem named by file, section and key, before any env or
+model exists: unknown keys, types, schedules other than ``lin_``, keys ``pacact train`` sets itself or does not
+support), then hands it to rl-zoo3's ``ExperimentManager.read_hyperparameters`` and ``_preprocess_hyperparams``
+(the ``pac_ppo`` one of :mod:`pacact_sb3.zoo_train`), so that ``pacact train`` and ``python -m
+pacact_sb3.zoo_train`` read a file the same way: rl-zoo3's.
 """
 
 from __future__ import annotations
@@ -20,7 +23,6 @@ from typing import Any
 import gymnasium as gym
 import yaml
 from stable_baselines3 import PPO
-from stable_baselines3.common.utils import ConstantSchedule, LinearSchedule
 
 ZOO_KEYS = {"n_timesteps", "n_envs", "policy", "policy_kwargs", "env_wrapper", "env_kwargs", "normalize",
             "callback", "frame_stack", "vec_env_wrapper", "monitor_kwargs"}
@@ -157,24 +159,59 @@ def build_run(path: str | Path, env_id: str, overrides: dict[str, Any] | None = 
         if key in hyper:
             raise ZooConfigError(path, env_id, key, "not supported by pacact train")
 
-    algo_kwargs = {k: v for k, v in hyper.items() if k not in ZOO_KEYS}
     for key in SCHEDULE_KEYS:
-        if algo_kwargs.get(key) is not None:
+        if isinstance(hyper.get(key), str):
             source = "-params" if key in (overrides or {}) else path
-            algo_kwargs[key] = _schedule(source, env_id, key, algo_kwargs[key])
+            _check_schedule(source, env_id, key, hyper[key])
+    for key in ("policy_kwargs", "env_kwargs"):
+        _mapping(path, env_id, key, hyper.get(key, {}))
     wrapper_specs = _wrapper_specs(path, env_id, hyper.get("env_wrapper"))
+    n_timesteps = int(float(hyper["n_timesteps"]))  # types checked above (the zoo writes 1e4)
+
+    # Checked: now rl-zoo3's ExperimentManager reads and preprocesses the section (schedules, policy_kwargs,
+    # env_wrapper), exactly as `python -m pacact_sb3.zoo_train` does.
+    processed, env_wrapper, env_kwargs = _rl_zoo3_section(
+        path, env_id, {**(overrides or {}), "n_timesteps": n_timesteps}, wrapper_specs)
     return ZooRun(
         env_id=env_id,
-        n_timesteps=int(float(hyper["n_timesteps"])),
-        n_envs=int(hyper.get("n_envs", 1)),  # types checked above
-        policy=hyper.get("policy", "ACTPolicy"),
-        algo_kwargs=algo_kwargs,
-        policy_kwargs=_mapping(path, env_id, "policy_kwargs", hyper.get("policy_kwargs", {})),
-        env_kwargs=_mapping(path, env_id, "env_kwargs", hyper.get("env_kwargs", {})),
-        env_wrapper=_compose(path, env_id, wrapper_specs),
+        n_timesteps=n_timesteps,
+        n_envs=int(hyper.get("n_envs", 1)),
+        policy=processed.pop("policy", "ACTPolicy"),
+        algo_kwargs=processed,  # after the pops above: the algorithm's own arguments
+        policy_kwargs=dict(processed.pop("policy_kwargs", None) or {}),
+        env_kwargs=dict(env_kwargs),
+        env_wrapper=env_wrapper,
         wrapper_specs=wrapper_specs,
         raw=hyper,
     )
+
+
+def _rl_zoo3_section(path: str | Path, env_id: str, overrides: dict[str, Any],
+                     wrapper_specs: list[tuple[str, dict]]) -> tuple[dict[str, Any], Callable | None, dict]:
+    """rl-zoo3's reading of one section: the algorithm's keyword arguments (with ``policy`` and
+    ``policy_kwargs``), the env wrapper and the env kwargs.
+
+    :raises ZooConfigError: when an ``env_wrapper`` cannot be imported.
+    """
+    import argparse
+    import contextlib
+    import io
+    import tempfile
+
+    from rl_zoo3.utils import get_wrapper_class
+
+    from .zoo_train import ALGO, register
+
+    try:  # rl-zoo3 imports the wrappers while preprocessing; name the key when one is missing
+        get_wrapper_class({"env_wrapper": [{name: kwargs} for name, kwargs in wrapper_specs]})
+    except (ImportError, AttributeError, ValueError) as err:
+        raise ZooConfigError(path, env_id, "env_wrapper", f"cannot import: {err}") from err
+    with tempfile.TemporaryDirectory() as folder, contextlib.redirect_stdout(io.StringIO()):  # it prints the section
+        manager = register()(argparse.Namespace(), ALGO, env_id, folder, hyperparams=dict(overrides),
+                             config=str(resolve_config(path)), verbose=0)
+        hyperparams, _ = manager.read_hyperparameters()
+        processed, env_wrapper, _, _ = manager._preprocess_hyperparams(hyperparams)
+    return processed, env_wrapper, manager.env_kwargs
 
 
 def _is_number(value: Any) -> bool:
@@ -203,19 +240,16 @@ def _type_problem(key: str, value: Any) -> str | None:
     return None
 
 
-def _schedule(path, env_id, key, value):
-    """rl-zoo3 schedules: ``lin_<x>`` is linear from x to 0 over training; a number is constant."""
-    if isinstance(value, str):
-        kind, _, initial = value.partition("_")
-        if kind != "lin":
-            raise ZooConfigError(path, env_id, key, f"unknown schedule {value!r} (use lin_<value> or a number)")
-        try:
-            return LinearSchedule(float(initial), 0.0, 1.0)
-        except ValueError as err:
-            raise ZooConfigError(path, env_id, key, f"bad schedule value {value!r}") from err
-    if isinstance(value, int | float):
-        return value if value < 0 else ConstantSchedule(float(value))
-    raise ZooConfigError(path, env_id, key, f"expected a number or lin_<value>, got {value!r}")
+def _check_schedule(path, env_id, key, value: str) -> None:
+    """rl-zoo3 schedules are ``lin_<x>`` (linear from x to 0 over training); it would read any ``<name>_<x>`` as
+    linear, so other names are refused here."""
+    kind, _, initial = value.partition("_")
+    if kind != "lin":
+        raise ZooConfigError(path, env_id, key, f"unknown schedule {value!r} (use lin_<value> or a number)")
+    try:
+        float(initial)
+    except ValueError as err:
+        raise ZooConfigError(path, env_id, key, f"bad schedule value {value!r}") from err
 
 
 def _mapping(path, env_id, key, value) -> dict:
@@ -243,22 +277,3 @@ def _wrapper_specs(path, env_id, value) -> list[tuple[str, dict]]:
             expected = "'module.Class' or {module.Class: kwargs}"
             raise ZooConfigError(path, env_id, "env_wrapper", f"expected {expected}, got {item!r}")
     return specs
-
-
-def _compose(path, env_id, specs) -> Callable[[gym.Env], gym.Env] | None:
-    if not specs:
-        return None
-    classes = []
-    for name, kwargs in specs:
-        module, _, cls_name = name.rpartition(".")
-        try:
-            classes.append((getattr(importlib.import_module(module), cls_name), kwargs))
-        except (ImportError, AttributeError, ValueError) as err:
-            raise ZooConfigError(path, env_id, "env_wrapper", f"cannot import {name!r}: {err}") from err
-
-    def wrap(env: gym.Env) -> gym.Env:
-        for cls, kwargs in classes:
-            env = cls(env, **kwargs)
-        return env
-
-    return wrap

@@ -101,7 +101,10 @@ def _experiment_manager() -> type:
             return hyperparams, saved
 
         def _preprocess_hyperparams(self, hyperparams: dict[str, Any]) -> tuple:
-            processed = super()._preprocess_hyperparams(hyperparams)
+            # clip_range_vf: null is PPO's "no value clipping"; rl-zoo3 2.9.2 refuses None as a schedule.
+            unset = [key for key in ("clip_range_vf",) if key in hyperparams and hyperparams[key] is None]
+            processed = super()._preprocess_hyperparams({k: v for k, v in hyperparams.items() if k not in unset})
+            processed[0].update(dict.fromkeys(unset))
             if self._eval_env_kwargs_args is None:
                 # rl-zoo3 2.9.2 gives the evaluation env the command line's env kwargs only: without
                 # --eval-env-kwargs it would evaluate on the env's defaults, not the section's env_kwargs.

@@ -110,3 +110,18 @@ def test_one_experiment_through_rl_zoo3_then_enjoy(tmp_path, monkeypatch, capsys
     capsys.readouterr()
     main(["enjoy", "--algo", ALGO, "--env", ENV_ID, "-f", "logs", "--no-render", "-n", "5", "--deterministic"])
     assert f"Loading {Path('logs') / ALGO / f'{ENV_ID}_1' / f'{ENV_ID}.zip'}" in capsys.readouterr().out
+
+
+def test_pacact_train_reads_the_file_through_rl_zoo3(tmp_path):
+    from rl_zoo3.utils import SimpleLinearSchedule
+
+    from pacact_sb3.zoo import build_run
+
+    path = tmp_path / "tiny.yml"
+    path.write_text(TINY_YAML + "  clip_range_vf: null\n")
+    run = build_run(path, ENV_ID, {"n_epochs": 3}, algo_cls=PACPPO)
+    assert isinstance(run.algo_kwargs["learning_rate"], SimpleLinearSchedule)  # rl-zoo3's own schedule object
+    assert run.algo_kwargs["learning_rate"](0.5) == pytest.approx(5e-5) and run.algo_kwargs["n_epochs"] == 3
+    assert run.algo_kwargs["clip_range_vf"] is None  # PPO's "no value clipping" (rl-zoo3 alone refuses None)
+    assert run.policy_kwargs == {"log_std_init": -4.0, "critic_lr_scale": 5.0} and run.policy == "ACTPolicy"
+    assert run.env_kwargs == {"cameras": [], "environment_state": True} and run.n_timesteps == 16
