@@ -110,6 +110,9 @@ def test_one_experiment_through_rl_zoo3_then_enjoy(tmp_path, monkeypatch, capsys
     capsys.readouterr()
     main(["enjoy", "--algo", ALGO, "--env", ENV_ID, "-f", "logs", "--no-render", "-n", "5", "--deterministic"])
     assert f"Loading {Path('logs') / ALGO / f'{ENV_ID}_1' / f'{ENV_ID}.zip'}" in capsys.readouterr().out
+    main(["record_video", "--algo", ALGO, "--env", ENV_ID, "-f", "logs", "-n", "4", "--deterministic", "-o", "videos"])
+    (video,) = (tmp_path / "videos").glob("*.mp4")
+    assert video.stat().st_size > 1000
 
 
 def test_pacact_train_reads_the_file_through_rl_zoo3(tmp_path):
