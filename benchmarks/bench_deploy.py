@@ -9,7 +9,8 @@ download), the same raw observation (two cameras rendered by the env). Rows, per
 * the ONNX file of ``pacact export --format onnx`` run by ONNX Runtime (the fast path).
 
 Latencies are interleaved round-robin so load from other processes hits every row alike; peak RSS is measured
-in a fresh process per row (load + the same decisions). Prints a table and writes it as JSON with ``--out``::
+in a fresh process per row (imports, then load + the same decisions on an observation of the same shapes).
+Prints a table and writes it as JSON with ``--out``::
 
     .venv/bin/python benchmarks/bench_deploy.py --image-size 96 512 --threads 2 --out results/speed/deploy.json
 """
@@ -97,7 +98,7 @@ def decision_functions(ckpt: Path, onnx: Path, obs: dict[str, np.ndarray], rows=
 def peak_rss_mb(ckpt: Path, onnx: Path, image_size: int, row: str, decisions: int, threads: int
                 ) -> tuple[float, float]:
     """Peak RSS of a fresh process that loads one row's policy and makes ``decisions`` decisions, and the part of
-    it the policy adds (over the same process after its imports and the env)."""
+    it the policy adds (over the same process after its imports)."""
     code = (f"import sys; sys.argv = ['bench_deploy.py', '--rss-of', {row!r}, '--ckpt', {str(ckpt)!r}, "
             f"'--onnx', {str(onnx)!r}, '--image-size', '{image_size}', '--decisions', '{decisions}', "
             f"'--threads', '{threads}']; import runpy; runpy.run_path({__file__!r}, run_name='__main__')")
@@ -119,9 +120,12 @@ def main() -> None:
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
 
-    if args.rss_of:
-        obs = observation(args.image_size[0])
-        before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # interpreter, imports, env
+    if args.rss_of:  # no env here (its renderer would set the peak): an observation of the same shapes
+        size, rng = args.image_size[0], np.random.default_rng(0)
+        obs = {"observation.state": rng.normal(-0.5, 0.2, 6).astype(np.float32),
+               **{f"observation.images.{cam}": rng.integers(0, 256, (size, size, 3), dtype=np.uint8)
+                  for cam in CAMERAS}}
+        before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # interpreter and imports
         fn = decision_functions(Path(args.ckpt), Path(args.onnx), obs, rows=(args.rss_of,))[args.rss_of]
         with torch.inference_mode():
             for _ in range(args.decisions):

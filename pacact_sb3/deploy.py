@@ -77,7 +77,7 @@ class DeployedActor(nn.Module):
 
     def forward(self, *observations: Tensor) -> Tensor:
         batch = self.inputs(dict(zip(self.keys, observations, strict=True)))
-        actions = predict_chunk(self.act, batch, one_backbone_call=True)[:, : self.n_actions]
+        actions = predict_chunk(self.act, batch, self.n_actions, one_backbone_call=True)
         return self.unnormalizer._normalize_action(actions, inverse=True).flatten(1)  # env units
 
 

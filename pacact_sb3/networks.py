@@ -135,7 +135,7 @@ class ACTChunkActor(nn.Module):
         return self
 
     def forward(self, obs: Mapping[str, Tensor]) -> Tensor:
-        actions = self.act(self.inputs(obs))[0][:, : self.n_actions]  # LeRobot's own ACT.forward
+        actions = predict_chunk(self.act, self.inputs(obs), self.n_actions)  # ACT.forward, first c actions only
         actions = self.unnormalizer._normalize_action(actions, inverse=True)  # back to env units (rad)
         return actions.flatten(1)
 
@@ -188,16 +188,57 @@ def encode_observation(act: nn.Module, batch: dict[str, Tensor], one_backbone_ca
     return act.encoder(tokens, pos_embed=pos)
 
 
-def predict_chunk(act: nn.Module, batch: dict[str, Tensor], one_backbone_call: bool = True) -> Tensor:
-    """ACT's action chunk (B, K, d_a) in normalised units at inference (latent = 0): ``ACT.forward`` (lerobot
-    0.6.1) with :func:`encoder_inputs`, pinned against it by the tests."""
+def predict_chunk(act: nn.Module, batch: dict[str, Tensor], n_actions: int | None = None,
+                  one_backbone_call: bool = True) -> Tensor:
+    """The first ``n_actions`` (default: all K) actions of ACT's chunk, (B, n, d_a) in normalised units, at
+    inference (latent = 0): ``ACT.forward`` (lerobot 0.6.1) with :func:`encoder_inputs`, pinned against it by the
+    tests. With one decoder layer (LeRobot's default) only n of the K query rows are decoded per sample, exactly:
+    see :func:`_decode_first_rows`."""
+    config = act.config
+    n = config.chunk_size if n_actions is None else n_actions
     tokens, pos = encoder_inputs(act, batch, one_backbone_call)
     encoded = act.encoder(tokens, pos_embed=pos)
-    queries = torch.zeros(act.config.chunk_size, tokens.shape[1], act.config.dim_model, dtype=pos.dtype,
-                          device=pos.device)
+    if len(act.decoder.layers) == 1 and n < config.chunk_size:
+        return act.action_head(_decode_first_rows(act, encoded, pos, n).transpose(0, 1))
+    queries = torch.zeros(config.chunk_size, tokens.shape[1], config.dim_model, dtype=pos.dtype, device=pos.device)
     decoded = act.decoder(queries, encoded, encoder_pos_embed=pos,
                           decoder_pos_embed=act.decoder_pos_embed.weight.unsqueeze(1))
-    return act.action_head(decoded.transpose(0, 1))
+    return act.action_head(decoded.transpose(0, 1))[:, :n]
+
+
+def _decode_first_rows(act: nn.Module, encoded: Tensor, encoder_pos: Tensor, n: int) -> Tensor:
+    """ACT's one-layer decoder (``ACTDecoderLayer.forward`` + the final norm, lerobot 0.6.1) for the first ``n``
+    query rows only, (n, B, D).
+
+    Its input is all zeros, so the self-attention block sees only positional embeddings and parameters: it is
+    the same for every observation and runs once, at batch 1, over all K rows (the first n attend to all of
+    them). Everything after it (cross-attention, feed-forward, norms) works row by row, so the other K − n rows
+    are never needed. Exact up to float rounding, gradients included (dropout is off in PAC-ACT's networks).
+    """
+    layer, config = act.decoder.layers[0], act.config
+    pos = act.decoder_pos_embed.weight.unsqueeze(1)  # (K, 1, D)
+    x = encoded.new_zeros(config.chunk_size, 1, config.dim_model)
+    skip = x
+    if layer.pre_norm:
+        x = layer.norm1(x)
+    x = skip + layer.dropout1(layer.self_attn(x + pos, x + pos, value=x)[0])
+    if layer.pre_norm:
+        skip, x = x, layer.norm2(x)
+    else:
+        x = layer.norm1(x)
+        skip = x
+    batch = encoded.shape[1]
+    x, skip, pos = x[:n].expand(n, batch, -1), skip[:n].expand(n, batch, -1), pos[:n]
+    x = skip + layer.dropout2(layer.multihead_attn(query=x + pos, key=encoded + encoder_pos, value=encoded)[0])
+    if layer.pre_norm:
+        skip, x = x, layer.norm3(x)
+    else:
+        x = layer.norm2(x)
+        skip = x
+    x = skip + layer.dropout3(layer.linear2(layer.dropout(layer.activation(layer.linear1(x)))))
+    if not layer.pre_norm:
+        x = layer.norm3(x)
+    return act.decoder.norm(x)
 
 
 def value_mlp(in_dim: int, hidden: tuple[int, ...] = (256, 256)) -> nn.Sequential:

@@ -51,8 +51,26 @@ def test_predict_chunk_is_lerobots_forward_with_cameras_in_one_call(ckpt, observ
     with torch.no_grad():
         lerobot = policy.model(batch)[0]  # LeRobot's ACT.forward, eval mode: latent 0
         for one_call in (False, True):
-            torch.testing.assert_close(predict_chunk(policy.model, batch, one_backbone_call=one_call), lerobot,
-                                       atol=1e-5, rtol=0)
+            for n in (None, 4):  # all K rows, or the first 4 only (one decoder layer: the others are skipped)
+                torch.testing.assert_close(predict_chunk(policy.model, batch, n, one_backbone_call=one_call),
+                                           lerobot[:, :n], atol=1e-5, rtol=0)
+
+
+def test_decoding_the_first_rows_only_keeps_the_gradients(ckpt, observations):
+    policy, pre, post = load_act_checkpoint(ckpt)
+    model = policy.model
+    inputs = ACTInputs(policy.config, find_normalizers(pre, post)[0])
+    batch = inputs({k: torch.as_tensor(np.stack([o[k] for o in observations])) for k in observations[0]})
+    params = [p for p in model.parameters() if p.requires_grad]
+    weights = torch.randn(len(observations), 4, 6)
+    losses = ((model(batch)[0][:, :4] * weights).sum(), (predict_chunk(model, batch, 4) * weights).sum())
+    grads = [torch.autograd.grad(loss, params, allow_unused=True) for loss in losses]
+    assert model.config.n_decoder_layers == 1
+    for full, first in zip(*grads, strict=True):
+        if full is None:
+            assert first is None or not first.any()
+            continue
+        torch.testing.assert_close(first, full, atol=1e-4 * max(1.0, full.abs().max().item()), rtol=0)
 
 
 def test_deployed_actor_folds_batch_norms_exactly(ckpt, observations):
