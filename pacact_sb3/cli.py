@@ -23,6 +23,7 @@ def _collect(args: argparse.Namespace) -> int:
         overwrite=args.overwrite,
         cameras=args.cameras,
         visual_meshes=args.visual_meshes,
+        progress_state=args.progress_state,
     )
     print(summary)
     return 0
@@ -130,6 +131,9 @@ def build_parser() -> argparse.ArgumentParser:
     collect.add_argument("--environment-state", action="store_true",
                          help="also record observation.environment_state (Metal Touch: the part's position; "
                               "Square Assembly: the nut's pose)")
+    collect.add_argument("--progress-state", action="store_true",
+                         help="Metal Touch, with --environment-state: append the regions' touched flags (for "
+                              "state-only policies on Diamond and Cross, whose states repeat)")
     collect.add_argument("--visual-meshes", action="store_true",
                          help="render the arm with robosuite's detailed meshes (what zoo_configs/pac_ppo.yml "
                               "post-trains with); recorded with the dataset and checked at `pacact train`")

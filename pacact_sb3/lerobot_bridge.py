@@ -114,10 +114,13 @@ def env_kwargs_from_features(input_features: Mapping[str, PolicyFeature]) -> dic
     """Metal Touch constructor arguments that produce the observations a policy was trained on.
 
     :param input_features: ``policy.config.input_features``.
-    :return: ``{"cameras": (...), "environment_state": bool}`` plus ``"image_size"`` when there are cameras.
+    :return: ``{"cameras": (...), "environment_state": bool}`` plus ``"image_size"`` when there are cameras and
+        ``"progress_state": True`` when the environment state has 7 values.
     """
     cameras = tuple(k.removeprefix(OBS_IMAGES_PREFIX) for k in input_features if k.startswith(OBS_IMAGES_PREFIX))
     kwargs: dict[str, Any] = {"cameras": cameras, "environment_state": OBS_ENV_STATE in input_features}
+    if OBS_ENV_STATE in input_features and tuple(input_features[OBS_ENV_STATE].shape) == (7,):
+        kwargs["progress_state"] = True  # the part's position + the four regions' touched flags
     if cameras:
         sizes = {tuple(input_features[OBS_IMAGES_PREFIX + c].shape[1:]) for c in cameras}
         (size,) = sizes  # ACT needs all cameras at one shape

@@ -424,3 +424,26 @@ def test_front_camera_shows_the_scene_with_either_arm_rendering(visual_meshes: b
     shown, hidden = (ARM_VISUAL_GROUP, ARM_COLLISION_GROUP) if visual_meshes else (ARM_COLLISION_GROUP,
                                                                                   ARM_VISUAL_GROUP)
     assert shown in groups and hidden not in groups
+
+
+def test_progress_state_appends_the_touched_regions() -> None:
+    from pacact_sb3.lerobot_bridge import env_kwargs_from_features
+
+    env = make("MetalTouch-Diamond-v0", environment_state=True, progress_state=True)
+    try:
+        assert env.observation_space["observation.environment_state"].shape == (7,)
+        steps = run_expert(env, seed=0)
+        for obs, *_, info in steps:
+            state = obs["observation.environment_state"]
+            np.testing.assert_array_equal(state[:3], env.part_position.astype(np.float32))
+            np.testing.assert_array_equal(state[3:], info["regions_touched"].astype(np.float32))
+        assert steps[0][0]["observation.environment_state"][3:].sum() == 0 and steps[-1][4]["is_success"]
+    finally:
+        env.close()
+    with pytest.raises(ValueError, match="environment_state"):
+        make(progress_state=True)
+    from lerobot.configs.types import FeatureType, PolicyFeature
+
+    features = {"observation.state": PolicyFeature(type=FeatureType.STATE, shape=(6,)),
+                "observation.environment_state": PolicyFeature(type=FeatureType.ENV, shape=(7,))}
+    assert env_kwargs_from_features(features) == {"cameras": (), "environment_state": True, "progress_state": True}

@@ -26,7 +26,7 @@ import numpy as np
 
 # The package sets MUJOCO_GL before MuJoCo loads.
 from . import EVAL_EPISODE_STEPS, METAL_TOUCH_IDS, SQUARE_ASSEMBLY_ID, SQUARE_EPISODE_STEPS
-from .metal_touch.scene import CAMERA_NAMES, JOINT_NAMES
+from .metal_touch.scene import CAMERA_NAMES, JOINT_NAMES, REGION_NAMES
 from .square_assembly.env import CAMERA_NAMES as SQUARE_CAMERA_NAMES
 
 FPS = 10  # the env's control rate (Hz)
@@ -102,13 +102,14 @@ class RecordingSummary:
 
 
 def dataset_features(
-    cameras: tuple[str, ...], image_size: int, environment_state: bool
+    cameras: tuple[str, ...], image_size: int, environment_state: bool, progress_state: bool = False
 ) -> dict[str, dict[str, Any]]:
     """LeRobot feature spec of a Metal Touch recording (user features only; LeRobot adds the indices).
 
     :param cameras: recorded cameras, stored as videos.
     :param image_size: square image side in pixels.
     :param environment_state: include ``observation.environment_state`` (the part's position).
+    :param progress_state: append the regions' touched flags to it (``MetalTouchEnv(progress_state=True)``).
     """
     features: dict[str, dict[str, Any]] = {
         "observation.state": {"dtype": "float32", "shape": (6,), "names": list(JOINT_NAMES)},
@@ -120,11 +121,8 @@ def dataset_features(
             "names": ["height", "width", "channels"],
         }
     if environment_state:
-        features["observation.environment_state"] = {
-            "dtype": "float32",
-            "shape": (3,),
-            "names": ["x", "y", "z"],
-        }
+        names = ["x", "y", "z"] + [f"touched_{region}" for region in REGION_NAMES] * progress_state
+        features["observation.environment_state"] = {"dtype": "float32", "shape": (len(names),), "names": names}
     features["observation.force"] = {"dtype": "float32", "shape": (6,), "names": list(FORCE_NAMES)}
     features["action"] = {"dtype": "float32", "shape": (6,), "names": list(JOINT_NAMES)}
     return features
@@ -181,6 +179,7 @@ def record_dataset(
     max_steps: int | None = None,
     cameras: tuple[str, ...] | list[str] | None = None,
     visual_meshes: bool = False,
+    progress_state: bool = False,
 ) -> RecordingSummary:
     """Collect successful scripted-expert episodes of a Metal Touch task or Square Assembly into a LeRobotDataset v3.
 
@@ -205,6 +204,8 @@ def record_dataset(
         ``("agentview", "eye_in_hand")``; ``()`` for none).
     :param visual_meshes: render the arm with robosuite's detailed meshes (the env option); recorded in
         ``meta/pacact_rendering.json``.
+    :param progress_state: Metal Touch: append the regions' touched flags to the environment state
+        (``MetalTouchEnv(progress_state=True)``; needs ``environment_state``).
     :return: a :class:`RecordingSummary`.
     :raises ValueError: on an unknown env id, ``episodes < 1`` or ``max_steps < 1``.
     :raises FileExistsError: if ``root`` exists and ``overwrite`` is False.
@@ -225,6 +226,8 @@ def record_dataset(
     unknown = [c for c in cameras if c not in known_cameras]
     if unknown:
         raise ValueError(f"unknown camera(s) {unknown}; {env_id} has {list(known_cameras)}")
+    if progress_state and (square or not environment_state):
+        raise ValueError("progress_state needs a Metal Touch env and environment_state=True")
     root = Path(root).expanduser().absolute()
     repo_id = repo_id or f"local/{env_id}"
     _check_root(root, overwrite)
@@ -242,7 +245,7 @@ def record_dataset(
     expert_class = SquareAssemblyExpert if square else MetalTouchExpert
     fps, robot_type = (SQUARE_FPS, SQUARE_ROBOT_TYPE) if square else (FPS, ROBOT_TYPE)
     start = time.perf_counter()
-    features = None if square else dataset_features(cameras, image_size, environment_state)
+    features = None if square else dataset_features(cameras, image_size, environment_state, progress_state)
     max_attempts = 2 * int(episodes) + 10
     kept_seeds: list[int] = []
     frames_total = attempts = 0
@@ -260,6 +263,7 @@ def record_dataset(
             image_size=image_size,
             environment_state=environment_state,
             visual_meshes=visual_meshes,
+            **({"progress_state": True} if progress_state else {}),
         )
         if square:
             features = env_features(env)

@@ -56,6 +56,10 @@ class MetalTouchEnv(gym.Env):
         the state-only variant.
     :param image_size: square image side in pixels (the paper uses 512; 96 keeps 2 CPU cores fast).
     :param environment_state: add ``observation.environment_state`` (the part's position).
+    :param progress_state: with ``environment_state``, append the four regions' touched flags (0/1, in
+        ``REGION_NAMES`` order) to it (7 values). Not in the paper: Diamond and Cross revisit a state (the hover
+        point above a stop, the centre) with a different next action, so a state-only policy needs to know
+        the task's progress (the paper's policies see cameras).
     :param visual_meshes: render robosuite's detailed UR5e meshes (~8x slower software rendering) instead
         of its collision meshes.
     :param probe_radius: probe radius in metres (paper: 1.5 mm, also 2.5 mm).
@@ -75,6 +79,7 @@ class MetalTouchEnv(gym.Env):
         cameras: tuple[str, ...] | list[str] = CAMERA_NAMES,
         image_size: int = 96,
         environment_state: bool = False,
+        progress_state: bool = False,
         visual_meshes: bool = False,
         probe_radius: float = 0.0015,
         reward_mode: str = "dense",
@@ -95,6 +100,8 @@ class MetalTouchEnv(gym.Env):
             raise ValueError(f"reward_mode must be 'dense' or 'sparse', got {reward_mode!r}")
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        if progress_state and not environment_state:
+            raise ValueError("progress_state=True appends to observation.environment_state: set environment_state")
         if not 0 < probe_radius < 0.01:
             raise ValueError(f"probe_radius must be in (0, 0.01) m, got {probe_radius}")
         if isinstance(reward_config, dict):
@@ -139,8 +146,10 @@ class MetalTouchEnv(gym.Env):
             obs_spaces[f"observation.images.{cam}"] = spaces.Box(
                 0, 255, shape=(self.image_size, self.image_size, 3), dtype=np.uint8
             )
+        self.progress_state = bool(progress_state)
         if environment_state:
-            obs_spaces["observation.environment_state"] = spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
+            size = 3 + len(REGION_NAMES) * self.progress_state
+            obs_spaces["observation.environment_state"] = spaces.Box(-1.0, 1.0, shape=(size,), dtype=np.float32)
         self.observation_space = spaces.Dict(obs_spaces)
         self.action_space = spaces.Box(*JOINT_RANGE, shape=(6,), dtype=np.float32)
         self._images = {cam: np.zeros((self.image_size, self.image_size, 3), np.uint8) for cam in self.cameras}
@@ -260,7 +269,8 @@ class MetalTouchEnv(gym.Env):
             # A fresh array either way: callers may keep or modify what they are given.
             obs[f"observation.images.{cam}"] = self._images[cam] if render else self._images[cam].copy()
         if "observation.environment_state" in self.observation_space.spaces:
-            obs["observation.environment_state"] = self.part_position.astype(np.float32)
+            progress = self.touched.astype(np.float32) if self.progress_state else np.zeros(0, np.float32)
+            obs["observation.environment_state"] = np.concatenate([self.part_position.astype(np.float32), progress])
         return obs
 
     def _render_camera(self, camera: str) -> np.ndarray:
