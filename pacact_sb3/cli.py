@@ -151,7 +151,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     pre.add_argument("--dataset", required=True, help="LeRobotDataset folder written by `pacact collect`")
     pre.add_argument("--out", required=True, help="checkpoint folder to write (LeRobot format)")
-    pre.add_argument("--preset", default="cpu", help="paper | cpu | square_cpu | tiny")
+    pre.add_argument("--preset", default="cpu", help="paper | cpu | cpu_k20 | square_cpu | tiny")
     pre.add_argument("--repo-id", default=None, help="the dataset's repo_id (default: read from the folder)")
     pre.add_argument("--steps", type=int, default=None, help="override the preset's training steps")
     pre.add_argument("--resume", action="store_true", help="continue an interrupted run from its last checkpoint")

@@ -186,6 +186,26 @@ PRESETS: dict[str, PretrainPreset] = {
         log_freq=10,
         save_freq=100,
     ),
+    # Diamond and Cross on 2 CPU cores: the cpu preset with a K=20 chunk (c0=10 kept) and 2,500 steps (~8 min on
+    # one core). Record with the touched regions in the state (pacact collect ... --environment-state
+    # --progress-state): both tasks revisit a state with a different next action. Measured in README ("BC on
+    # Diamond and Cross") and benchmarks/bc_diagnosis.py.
+    "cpu_k20": PretrainPreset(
+        name="cpu_k20",
+        images=False,
+        environment_state=True,
+        steps=2_500,
+        episodes=30,
+        batch_size=32,
+        lr=1e-4,
+        lr_backbone=1e-4,
+        chunk_size=20,
+        dim_feedforward=1024,
+        use_vae=False,
+        cache_items=True,
+        log_freq=10,
+        save_freq=500,
+    ),
     # Square Assembly on 2 CPU cores (robosuite's delta actions at 20 Hz): the cpu preset with K=20 (c0=10 kept).
     # K=100 (5 s of deltas) did not fit: 1000 steps on 50 demonstrations gave 0/50 successes (300: 0/50), K=20
     # 8/50 at 1000 steps, 13/50 and 5/50 in two 2000-step runs (~4 min on 2 cores). Record without cameras,

@@ -162,6 +162,33 @@ def test_presets_follow_the_paper():
         preset.act_config({}, {})  # a valid ACTConfig (features are checked by the policy, not the config)
 
 
+def test_cpu_k20_preset_is_the_cpu_preset_with_a_short_chunk():
+    cpu, k20 = PRESETS["cpu"], get_preset("cpu_k20")
+    assert (k20.chunk_size, k20.n_action_steps, k20.steps) == (20, 10, 2_500)
+    differs = {k for k, v in vars(k20).items() if vars(cpu)[k] != v}
+    assert differs == {"name", "chunk_size", "steps", "save_freq"}
+
+
+def test_tiny_pretrain_on_progress_state_runs_in_the_env_it_was_recorded_in(tmp_path):
+    from pacact_sb3.evaluation.runners import LeRobotACTRunner
+
+    root = tmp_path / "diamond"
+    record_dataset("MetalTouch-Diamond-v0", 1, root, cameras=(), environment_state=True, progress_state=True)
+    names = LeRobotDatasetMetadata("local/diamond", root=root).features["observation.environment_state"]["names"]
+    assert names == ["x", "y", "z", "touched_far", "touched_left", "touched_near", "touched_right"]
+    out = pretrain(root, tmp_path / "act", preset="tiny", steps=1, progress=False)
+    runner = LeRobotACTRunner(out)
+    assert runner.env_kwargs() == {"cameras": (), "environment_state": True, "progress_state": True}
+    env = gym.make("MetalTouch-Diamond-v0", **runner.env_kwargs())
+    try:
+        runner.check_env(env)
+        obs, _ = env.reset(seed=0)
+        action, decided = runner.act(obs)
+        assert decided and action.shape == (6,) and np.all(np.isfinite(action))
+    finally:
+        env.close()
+
+
 def test_observation_to_batch_matches_lerobot_env_preprocessing():
     from lerobot.envs.utils import preprocess_observation
 
