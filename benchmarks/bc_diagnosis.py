@@ -102,7 +102,7 @@ def annotate(episodes: list[dict], fk: TipFK) -> None:
         future = cmd[np.minimum(np.arange(n) + HORIZON - 1, n - 1)]
         ep["tip"], ep["cmd"], ep["future"] = tip, cmd, future - tip
         step = cmd - np.vstack([tip[:1], cmd[:-1]])  # commanded motion of this step
-        rel = tip - ep["observation.environment_state"]
+        rel = tip - ep["observation.environment_state"][:, :3]  # the part position (progress flags after it)
         near = np.min([np.linalg.norm(rel[:, :2] - stop_position(s, fk.env.geometry)[:2], axis=1)
                        for s in fk.env.task.stops], axis=0) < 0.003  # within 3 mm of a stop, horizontally
         phase = np.full(n, "lateral", dtype=object)
