@@ -186,10 +186,11 @@ PRESETS: dict[str, PretrainPreset] = {
         log_freq=10,
         save_freq=100,
     ),
-    # Diamond and Cross on 2 CPU cores: the cpu preset with a K=20 chunk (c0=10 kept) and 2,500 steps (~8 min on
-    # one core). Record with the touched regions in the state (pacact collect ... --environment-state
-    # --progress-state): both tasks revisit a state with a different next action. Measured in README ("BC on
-    # Diamond and Cross") and benchmarks/bc_diagnosis.py.
+    # Diamond and Cross on CPU: the cpu preset with a K=20 chunk (c0=10 kept) and 2,500 steps (7.5-10 min on one
+    # core). Record with the touched regions in the state (pacact collect ... --environment-state
+    # --progress-state): both tasks revisit a state with a different next action. Measured (50 episodes, seed
+    # 1000, 30 demonstrations): Diamond 78% (32% without the flags; the cpu preset 0%); Cross 28%, 0% and 2%
+    # (training seed 1, 60 demonstrations): not reliable. README "BC on Diamond and Cross", benchmarks/bc_diagnosis.py.
     "cpu_k20": PretrainPreset(
         name="cpu_k20",
         images=False,
