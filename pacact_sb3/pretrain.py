@@ -189,8 +189,9 @@ PRESETS: dict[str, PretrainPreset] = {
     # Diamond and Cross on CPU: the cpu preset with a K=20 chunk (c0=10 kept) and 2,500 steps (7.5-10 min on one
     # core). Record with the touched regions in the state (pacact collect ... --environment-state
     # --progress-state): both tasks revisit a state with a different next action. Measured (50 episodes, seed
-    # 1000, 30 demonstrations): Diamond 78% and 46% (training seeds 0, 1; 32% without the flags; the cpu preset 0%); Cross 28%, 0% and 2%
-    # (training seed 1, 60 demonstrations): not reliable. README "BC on Diamond and Cross", benchmarks/bc_diagnosis.py.
+    # 1000, 30 demonstrations): Diamond 78% and 46% (training seeds 0, 1; 32% without the flags; the cpu preset
+    # 0%); Cross 28%, 0% (training seed 1) and 2% (60 demonstrations): not reliable. README "BC on Diamond and
+    # Cross", benchmarks/bc_diagnosis.py.
     "cpu_k20": PretrainPreset(
         name="cpu_k20",
         images=False,
