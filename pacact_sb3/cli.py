@@ -60,6 +60,7 @@ def _collect(args: argparse.Namespace) -> int:
         overwrite=args.overwrite,
         cameras=args.cameras,
         visual_meshes=args.visual_meshes,
+        progress_state=args.progress_state,
     )
     print(summary)
     return 0
@@ -192,6 +193,9 @@ def build_parser() -> argparse.ArgumentParser:
     collect.add_argument("--environment-state", action="store_true",
                          help="also record observation.environment_state (Metal Touch: the part's position; "
                               "Square Assembly: the nut's pose)")
+    collect.add_argument("--progress-state", action="store_true",
+                         help="Metal Touch, with --environment-state: append the regions' touched flags (for "
+                              "state-only policies on Diamond and Cross, whose states repeat)")
     collect.add_argument("--visual-meshes", action="store_true",
                          help="render the arm with robosuite's detailed meshes (what zoo_configs/pac_ppo.yml "
                               "post-trains with); recorded with the dataset and checked at `pacact train`")
@@ -209,7 +213,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     pre.add_argument("--dataset", required=True, help="LeRobotDataset folder written by `pacact collect`")
     pre.add_argument("--out", required=True, help="checkpoint folder to write (LeRobot format)")
-    pre.add_argument("--preset", default="cpu", help="paper | cpu | square_cpu | tiny")
+    pre.add_argument("--preset", default="cpu", help="paper | cpu | cpu_k20 | square_cpu | tiny")
     pre.add_argument("--repo-id", default=None, help="the dataset's repo_id (default: read from the folder)")
     pre.add_argument("--steps", type=int, default=None, help="override the preset's training steps")
     pre.add_argument("--resume", action="store_true", help="continue an interrupted run from its last checkpoint")
