@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import resource
 import subprocess
 import sys
 import tempfile
@@ -95,6 +94,15 @@ def decision_functions(ckpt: Path, onnx: Path, obs: dict[str, np.ndarray], rows=
     return fns
 
 
+def memory_mb(field: str) -> float:
+    """``VmHWM`` (peak RSS) or ``VmRSS`` of this process in MB, from /proc: unlike ``ru_maxrss`` it is not
+    inherited from the parent across fork + exec."""
+    for line in Path("/proc/self/status").read_text().splitlines():
+        if line.startswith(f"{field}:"):
+            return int(line.split()[1]) / 1024
+    raise KeyError(field)
+
+
 def peak_rss_mb(ckpt: Path, onnx: Path, image_size: int, row: str, decisions: int, threads: int
                 ) -> tuple[float, float]:
     """Peak RSS of a fresh process that loads one row's policy and makes ``decisions`` decisions, and the part of
@@ -125,12 +133,12 @@ def main() -> None:
         obs = {"observation.state": rng.normal(-0.5, 0.2, 6).astype(np.float32),
                **{f"observation.images.{cam}": rng.integers(0, 256, (size, size, 3), dtype=np.uint8)
                   for cam in CAMERAS}}
-        before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # interpreter and imports
+        before = memory_mb("VmHWM")  # interpreter and imports
         fn = decision_functions(Path(args.ckpt), Path(args.onnx), obs, rows=(args.rss_of,))[args.rss_of]
         with torch.inference_mode():
             for _ in range(args.decisions):
                 fn()
-        print(before, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)
+        print(before, memory_mb("VmHWM"))
         return
 
     report = {"threads": args.threads, "decisions": args.decisions, "architecture": "paper preset (ResNet-18, "

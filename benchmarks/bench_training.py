@@ -20,7 +20,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import resource
 import subprocess
 import sys
 import tempfile
@@ -53,6 +52,12 @@ class Timers:
                 self.seconds[f"{self.phase}: {label}" if phased else label] += time.perf_counter() - start
 
         setattr(obj, name, timed)
+
+
+def peak_rss_mb() -> float:
+    """This process's peak RSS (``VmHWM``; ``ru_maxrss`` would include the parent's, inherited across exec)."""
+    line = next(x for x in Path("/proc/self/status").read_text().splitlines() if x.startswith("VmHWM:"))
+    return int(line.split()[1]) / 1024
 
 
 def measure(checkpoint: str, iterations: int, seed: int, vec_env: str = "dummy") -> dict:
@@ -115,7 +120,7 @@ def measure(checkpoint: str, iterations: int, seed: int, vec_env: str = "dummy")
     keys = ("train/value_loss", "train/policy_gradient_loss", "train/approx_kl", "rollout/env_reward")
     return {"library": str(Path(pacact_sb3.__file__).parent), "chunks": chunks, "wall_s": wall,
             "chunks_per_s": chunks / wall, "seconds": dict(timers.seconds),
-            "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+            "peak_rss_mb": peak_rss_mb(),
             "losses": [{k: float(row[k]) for k in keys if row.get(k)} for row in rows]}
 
 

@@ -37,12 +37,17 @@ MetalTouch-Diamond-v0:
   env_kwargs:
     cameras: []
     environment_state: true
+    progress_state: true          # not in the paper: the touched regions appended to the state (Diamond goes down
+                                  # and up the same line at each stop). Pairs with `pacact pretrain --preset
+                                  # cpu_k20` on `pacact collect ... --environment-state --progress-state`: BC 78%
+                                  # (without the flags 32%; README, "BC on Diamond and Cross")
 
 MetalTouch-Cross-v0:
   <<: *metal_touch
   env_kwargs:
     cameras: []
     environment_state: true
+    progress_state: true          # not in the paper: Cross revisits the centre (with --preset cpu_k20, README)
 
 # Square Assembly (robosuite NutAssemblySquare, OSC delta actions at 20 Hz, 500-step horizon), state-only:
 # pairs with `pacact pretrain --preset square_cpu` on a dataset recorded with cameras=() and the nut pose.
