@@ -152,6 +152,36 @@ class PretrainPreset:
         config.normalization_mapping = {**config.normalization_mapping, "ENV": NormalizationMode.MEAN_STD}
         return config
 
+    def lerobot_train_flags(self) -> list[str]:
+        """``lerobot-train`` flags that train the same policy as :func:`pretrain` with this preset.
+
+        With the same dataset and ``--seed`` the two give the same weights bit for bit (``tests/test_pretrain.py``
+        checks it; one torch thread on both sides). Every architecture flag is given: LeRobot's ACT defaults
+        differ (``dim_model`` 512, ``dim_feedforward`` 3200, ``use_vae`` on), and ``dim_model`` alone moved the
+        state-only Contour BC from 72.7% (256) to 100% (512). The trainer uses every ``observation.*`` feature
+        of the dataset, so for ``images=False`` or ``environment_state=False`` record a dataset without them.
+
+        :raises ValueError: if ``grad_clip_norm`` is not 10 (``lerobot-train`` takes ACT's optimizer preset,
+            whose clip is 10).
+        """
+        if self.grad_clip_norm != 10.0:
+            raise ValueError(f"lerobot-train clips gradients at 10 with ACT's preset; got {self.grad_clip_norm}")
+        flags = [f"--steps={self.steps}", f"--batch_size={self.batch_size}", f"--num_workers={self.num_workers}",
+                 "--policy.type=act", f"--policy.optimizer_lr={self.lr}",
+                 f"--policy.optimizer_lr_backbone={self.lr_backbone}",
+                 f"--policy.optimizer_weight_decay={self.weight_decay}"]
+        for name in ("chunk_size", "n_action_steps", "vision_backbone", "dim_model", "n_heads", "dim_feedforward",
+                     "n_encoder_layers", "n_decoder_layers", "use_vae", "latent_dim", "n_vae_encoder_layers",
+                     "kl_weight", "dropout"):
+            value = getattr(self, name)
+            flags.append(f"--policy.{name}={str(value).lower() if isinstance(value, bool) else value}")
+        if self.temporal_ensemble_coeff is not None:
+            flags.append(f"--policy.temporal_ensemble_coeff={self.temporal_ensemble_coeff}")
+        flags.append(f"--policy.pretrained_backbone_weights={self.pretrained_backbone_weights or 'null'}")
+        mapping = {key: mode.value for key, mode in self.act_config({}, {}).normalization_mapping.items()}
+        flags.append(f"--policy.normalization_mapping={json.dumps(mapping)}")
+        return flags
+
 
 PRESETS: dict[str, PretrainPreset] = {
     # Paper Sec. "PPO Training Configuration": ResNet-18, 4 x 256 encoder, K=100, c0=10, 200k steps on two

@@ -4,6 +4,9 @@ import json
 import os
 import re
 import shutil
+import subprocess
+import sys
+from dataclasses import replace
 
 os.environ["HF_HUB_OFFLINE"] = "1"  # before huggingface_hub is imported: any download attempt fails loudly
 
@@ -15,9 +18,15 @@ from lerobot.datasets.lerobot_dataset import LeRobotDatasetMetadata
 from lerobot.policies.act.modeling_act import ACTPolicy
 from lerobot.policies.factory import make_pre_post_processors
 from pacact_envs.recording import record_dataset
+from safetensors.torch import load_file
 
 import pacact_sb3  # noqa: F401  (registers the env ids)
-from pacact_sb3.lerobot_bridge import env_kwargs_from_features, load_act_checkpoint, observation_to_batch
+from pacact_sb3.lerobot_bridge import (
+    env_kwargs_from_features,
+    load_act_checkpoint,
+    observation_to_batch,
+    policy_features_from_dataset,
+)
 from pacact_sb3.pretrain import PRESETS, check_dataset_matches_env, get_preset, pretrain, training_dir
 
 ENV_ID = "MetalTouch-Contour-v0"
@@ -160,6 +169,35 @@ def test_presets_follow_the_paper():
     for preset in PRESETS.values():
         assert preset.pretrained_backbone_weights is None  # never a download
         preset.act_config({}, {})  # a valid ACTConfig (features are checked by the policy, not the config)
+
+
+def test_pretrain_is_lerobot_train_bit_for_bit(state_dataset, tmp_path):
+    """Same preset, dataset and seed: LeRobot's trainer and ``pretrain`` give the same weights (the state-only
+    Contour BC gap of 72.7% vs 100% was ``dim_model`` 256 vs LeRobot's default 512, not the loop)."""
+    preset = replace(PRESETS["tiny"], images=False, dropout=0.1, steps=3)  # dropout: the RNG streams must agree
+    ours = pretrain(state_dataset, tmp_path / "ours", preset=preset, seed=3, num_threads=1, progress=False)
+    theirs = tmp_path / "theirs"
+    command = [sys.executable, "-c", "from lerobot.scripts.lerobot_train import main; main()",
+               "--dataset.repo_id=local/state", f"--dataset.root={state_dataset}", "--policy.device=cpu",
+               "--policy.push_to_hub=false", "--wandb.enable=false", f"--output_dir={theirs}", "--seed=3",
+               f"--save_freq={preset.steps}", *preset.lerobot_train_flags()]
+    done = subprocess.run(command, capture_output=True, text=True,
+                          env={**os.environ, "HF_HUB_OFFLINE": "1", "OMP_NUM_THREADS": "1"})
+    assert done.returncode == 0, done.stderr[-3000:]
+    a = load_file(ours / "model.safetensors")
+    b = load_file(theirs / "checkpoints" / "last" / "pretrained_model" / "model.safetensors")
+    assert a.keys() == b.keys()
+    for key in a:
+        torch.testing.assert_close(a[key], b[key], rtol=0, atol=0, msg=key)
+    untrained = ACTPolicy(preset.act_config(*_features(state_dataset)))  # the runs did move the weights
+    assert any(not torch.equal(a[k], v) for k, v in untrained.state_dict().items() if k in a)
+    with pytest.raises(ValueError, match="clips"):
+        replace(preset, grad_clip_norm=1.0).lerobot_train_flags()
+
+
+def _features(dataset_root):
+    meta = LeRobotDatasetMetadata("local/state", root=dataset_root)
+    return policy_features_from_dataset(meta.features, images=False, environment_state=True)
 
 
 def test_observation_to_batch_matches_lerobot_env_preprocessing():
