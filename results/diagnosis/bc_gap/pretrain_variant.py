@@ -1,0 +1,20 @@
+"""`pacact pretrain --preset cpu` with one PretrainPreset field changed (the BC-gap diagnosis, see README.md here).
+
+usage: pretrain_variant.py DATASET OUT SEED [field=value ...] [dataset=PATH]   e.g. dim_model=512
+"""
+import ast
+import json
+import sys
+import time
+from dataclasses import replace
+
+from pacact_sb3.pretrain import PRESETS, pretrain
+
+dataset, out, seed, *changes = sys.argv[1:]
+fields = {k: ast.literal_eval(v) for k, v in (c.split("=", 1) for c in changes if not c.startswith("dataset="))}
+dataset = next((c.split("=", 1)[1] for c in changes if c.startswith("dataset=")), dataset)  # dataset=PATH swaps it
+preset = replace(PRESETS["cpu"], **fields)
+start = time.perf_counter()
+pretrain(dataset, out, preset=preset, seed=int(seed), overwrite=True, progress=False)
+wall_s = time.perf_counter() - start
+print(json.dumps({"dataset": dataset, "out": out, "seed": int(seed), "changes": fields, "wall_s": wall_s}))
