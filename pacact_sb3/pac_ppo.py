@@ -21,6 +21,9 @@ Differences from SB3's PPO, and nothing else:
   standardised value targets (``normalize_values``), separate gradient clipping of the critic
   (``critic_max_grad_norm``), and a critic warm-up (``critic_warmup_steps``: only the value loss is trained at
   first, so the advantages mean something before the pretrained actor moves).
+* A log σ schedule (``log_std_final``, issue 11; off by default): log σ set, not learned, annealed linearly from
+  the policy's ``log_std_init`` to ``log_std_final`` over the first ``log_std_anneal`` of training, so that late
+  rollouts (and the objective PPO improves) are close to the deterministic policy that is evaluated.
 * Logs: ``rollout/baseline_penalty``, ``rollout/env_reward``, ``rollout/force_*``, ``rollout/success_rate``
   (SB3), ``train/kl``, ``train/kl_penalty``, ``train/log_std`` + PPO's losses and clip fraction.
 """
@@ -160,6 +163,10 @@ class PACPPO(PPO):
         head rescaled to keep its outputs when the statistics move: PopArt's "preserving outputs").
     :param critic_max_grad_norm: clip the critic's gradient norm separately by this (``max_grad_norm`` then
         covers the actor and log σ only); None: one norm over all parameters (SB3's).
+    :param log_std_final: anneal log σ (in the policy's ``noise_space`` units) linearly from the policy's
+        ``log_std_init`` to this over the first ``log_std_anneal`` share of ``learn()``'s chunk steps, then hold it;
+        log σ is then set before each rollout and excluded from the gradient. None (the paper): log σ is learned.
+    :param log_std_anneal: share of training (0, 1] over which ``log_std_final`` is reached.
     :param kwargs: everything else :class:`stable_baselines3.PPO` takes.
     """
 
@@ -184,12 +191,18 @@ class PACPPO(PPO):
         penalty_space: str = "env",
         normalize_values: bool = False,
         critic_max_grad_norm: float | None = None,
+        log_std_final: float | None = None,
+        log_std_anneal: float = 1.0,
         **kwargs: Any,
     ) -> None:
         if cut_short not in ("executed", "full"):
             raise ValueError(f"cut_short must be 'executed' or 'full', got {cut_short!r}")
         if penalty_space not in ("env", "normalized"):
             raise ValueError(f"penalty_space must be 'env' or 'normalized', got {penalty_space!r}")
+        if not 0.0 < log_std_anneal <= 1.0:
+            raise ValueError(f"log_std_anneal must be in (0, 1], got {log_std_anneal!r}")
+        self.log_std_final = None if log_std_final is None else float(log_std_final)
+        self.log_std_anneal = float(log_std_anneal)
         self.step_gamma, self.beta1, self.beta2 = gamma, beta1, beta2
         self.critic_warmup_steps = int(critic_warmup_steps)
         self.cut_short, self.penalty_space = cut_short, penalty_space
@@ -218,6 +231,20 @@ class PACPPO(PPO):
         super()._setup_model()
         if getattr(self.policy, "chunk_size", self.chunk_size) != self.chunk_size:
             raise ValueError(f"policy chunk length {self.policy.chunk_size} != wrapper chunk_size {self.chunk_size}")
+        if self.log_std_final is not None:
+            self.policy.log_std.requires_grad_(False)  # scheduled, not learned (Adam skips it: no gradient)
+
+    def scheduled_log_std(self) -> float:
+        """log σ of the ``log_std_final`` schedule at the current chunk step of ``learn()``."""
+        start = float(self.policy.log_std_init)
+        done = self.num_timesteps / max(self._total_timesteps * self.log_std_anneal, 1e-9)
+        return start + (self.log_std_final - start) * min(max(done, 0.0), 1.0)
+
+    def collect_rollouts(self, env, callback, rollout_buffer, n_rollout_steps: int) -> bool:
+        if self.log_std_final is not None:  # set before the rollout: train() scores it with the same σ
+            with th.no_grad():
+                self.policy.log_std.fill_(self.scheduled_log_std())
+        return super().collect_rollouts(env, callback, rollout_buffer, n_rollout_steps)
 
     def _setup_learn(self, total_timesteps: int, callback: MaybeCallback = None, *args: Any, **kwargs: Any):
         if self.batched_baseline and self.baseline_actor is None:

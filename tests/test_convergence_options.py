@@ -1,5 +1,6 @@
 """The options found by the convergence diagnosis: σ in normalised action units, cut-short chunks, standardised
-value targets, the penalty in normalised units, separate critic gradient clipping (and the paper's defaults)."""
+value targets, the penalty in normalised units, separate critic gradient clipping, the log σ schedule (and the
+paper's defaults)."""
 
 import inspect
 
@@ -48,6 +49,7 @@ def _collect(model):
 def test_paper_defaults_unchanged():
     algo = {k: p.default for k, p in inspect.signature(PACPPO).parameters.items()}
     assert (algo["penalty_space"], algo["normalize_values"], algo["critic_max_grad_norm"]) == ("env", False, None)
+    assert algo["log_std_final"] is None  # the paper learns log σ
     assert algo["cut_short"] == "executed"  # the chunk-level MDP's meaning, not a tunable departure
     assert inspect.signature(ACTActorCriticPolicy).parameters["noise_space"].default == "env"
     with open("zoo_configs/pac_ppo.yml") as f:
@@ -157,3 +159,39 @@ def test_critic_gradients_clipped_separately(ckpt):
     norm = lambda params: torch.norm(torch.stack([p.grad.norm() for p in params if p.grad is not None]))  # noqa: E731
     assert norm(groups["critic"]).item() == pytest.approx(0.01, rel=1e-3)
     assert norm(groups["actor"]).item() > 0.01  # untouched by the critic's bound
+
+
+def test_log_std_schedule_is_set_per_rollout_and_not_learned(ckpt, tmp_path):
+    """log σ −2 → −4 over the first half of 64 chunk steps (4 rollouts of 16): −2, −3, −4, −4 at the rollouts'
+    starts, the samples drawn with it, and train() leaves it where the schedule put it."""
+    seen = []
+
+    class AtRolloutStart(pacact_sb3.pac_ppo.BaseCallback):
+        def _on_rollout_start(self):
+            seen.append(self.model.policy.log_std.detach().clone())
+
+        def _on_step(self):
+            return True
+
+    model = _model(ckpt, policy_kwargs=dict(log_std_init=-2.0), log_std_final=-4.0, log_std_anneal=0.5,
+                   learning_rate=1e-2)
+    assert not model.policy.log_std.requires_grad
+    model.learn(64, callback=AtRolloutStart())
+    assert [round(float(v.mean()), 4) for v in seen] == [-2.0, -3.0, -4.0, -4.0]
+    assert all(torch.equal(v, torch.full_like(v, v[0])) for v in seen)
+    assert torch.equal(model.policy.log_std, torch.full_like(model.policy.log_std, -4.0))  # not moved by Adam
+    buf = model.rollout_buffer  # flattened by train(): the last rollout was scored with σ = e^-4
+    obs = {k: torch.as_tensor(v) for k, v in buf.observations.items()}
+    with torch.no_grad():
+        dist = model.policy.get_distribution(obs)
+    assert dist.distribution.stddev.mean().item() == pytest.approx(np.exp(-4.0), rel=1e-5)
+    model.save(tmp_path / "m.zip")
+    loaded = PACPPO.load(tmp_path / "m.zip")
+    assert loaded.log_std_final == -4.0 and loaded.log_std_anneal == 0.5 and not loaded.policy.log_std.requires_grad
+
+    learned = _model(ckpt, policy_kwargs=dict(log_std_init=-2.0), learning_rate=1e-2)  # the default: learned
+    assert learned.policy.log_std.requires_grad
+    learned.learn(32)
+    assert not torch.equal(learned.policy.log_std, torch.full_like(learned.policy.log_std, -2.0))
+    with pytest.raises(ValueError, match="log_std_anneal"):
+        _model(ckpt, log_std_final=-4.0, log_std_anneal=0.0)
