@@ -12,6 +12,8 @@ mode and where the probe is when it fails:
   ``unstable`` (truncated by the simulator) or ``other``;
 * phase: regions touched at the end (the Contour order is far → left → near → right), the tip's angle around the
   part (0° = far, 90° = left, 180° = near, 270° = right) and whether it is in contact (f_total ≥ 0.5 N);
+* where the part is: each episode's random part offset (mm, x away from the robot, y to its left), and which
+  episodes fail for every policy given;
 * rescue (``--rescue``): each deterministic failure is re-run deterministically up to step ``--rescue-at`` and
   with sampled chunks after it: does noise get the stalled mean unstuck?
 
@@ -74,6 +76,7 @@ def run_episode(policy, env, seed: int, log_std: float | None, noise_from: int =
     """One episode: the mean (``log_std`` None) or sampled chunks from control step ``noise_from`` on."""
     base = env.unwrapped
     obs, info = env.reset(seed=seed)
+    offset_mm = 1000 * (base.part_position - base._part_nominal)[:2]  # the episode's random part placement
     torch.manual_seed(seed)  # the same noise stream for every policy at one setting
     tips, forces, first_touch, queue = [], [], {}, []
     steps, terminated, truncated = 0, False, False
@@ -106,6 +109,7 @@ def run_episode(policy, env, seed: int, log_std: float | None, noise_from: int =
     dist = np.linalg.norm(tips - last.mean(axis=0), axis=1)
     far = np.flatnonzero(dist > STALL_MM / 1000)
     return {"seed": seed, "success": success, "steps": steps, "mode": mode, "regions": int(info["n_regions_touched"]),
+            "part_offset_mm": [round(float(v), 2) for v in offset_mm],
             "first_touch": {int(k): v for k, v in first_touch.items()},
             "end_angle_deg": float(np.degrees(np.arctan2(tips[-1, 1], tips[-1, 0])) % 360),
             "end_radius_mm": float(1000 * np.linalg.norm(tips[-1, :2])), "end_z_mm": float(1000 * tips[-1, 2]),
@@ -184,13 +188,20 @@ def main() -> None:
                          "rescue_steps": [e["steps"] for e in eps if e["success"]]})
             episodes_out[f"{label} {name}"] = eps
         env.close()
+    deterministic = {k: {e["seed"] for e in v if not e["success"]} for k, v in episodes_out.items()
+                     if k.endswith(" deterministic")}
+    common = sorted(set.intersection(*deterministic.values())) if deterministic else []
+    offsets = {e["seed"]: e["part_offset_mm"] for e in next(iter(episodes_out.values()))}
+    print(f"deterministic failures shared by all {len(deterministic)} policies: {len(common)}; part offsets (mm) "
+          f"{[offsets[s] for s in common]}")
     wall = time.perf_counter() - start
     print(f"wall {wall:.0f} s")
     if args.json:
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)
         with open(args.json, "w") as f:
             json.dump({"env": args.env, "seed": args.seed, "episodes": args.episodes, "max_steps": max_steps,
-                       "policies": args.policies, "wall_s": wall, "rows": rows, "per_episode": episodes_out}, f,
+                       "policies": args.policies, "wall_s": wall, "rows": rows,
+                       "shared_deterministic_failures": common, "per_episode": episodes_out}, f,
                       indent=1)
 
 
