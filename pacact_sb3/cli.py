@@ -156,7 +156,8 @@ def _export(args: argparse.Namespace) -> int:
 def _demo(args: argparse.Namespace) -> int:
     from .demo import run_demo
 
-    config = DemoConfig(env_id=args.env, demonstrations=args.demonstrations, pretrain_steps=args.pretrain_steps,
+    config = DemoConfig(env_id=args.env, demonstrations=args.demonstrations, pretrain_preset=args.pretrain_preset,
+                        pretrain_steps=args.pretrain_steps,
                         pacact_timesteps=args.timesteps, eval_episodes=args.episodes,
                         eval_seeds=tuple(args.seeds), pacact_seeds=tuple(args.train_seeds),
                         validation_freq=args.validation_freq,
@@ -300,7 +301,7 @@ def build_parser() -> argparse.ArgumentParser:
         formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog=(
             "examples:\n  pacact demo --out runs/demo      # Contour, ~30 min on 2 CPU cores; rerun to resume\n"
-            "  pacact demo --env MetalTouch-Diamond-v0 --out runs/diamond --results results\n"
+            "  pacact demo --env MetalTouch-Diamond-v0 --pretrain-preset cpu_k20 --out runs/diamond --results results\n"
             "Stages: collect -> pretrain -> evaluate BC -> PAC-ACT (3 seeds at once, validated) -> export the final\n"
             "models -> evaluate them (and each seed's best validated checkpoint, labelled) -> report."
         ),
@@ -310,7 +311,9 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--results", default=None, metavar="DIR",
                       help="also copy the report, summary.json and plots to DIR/<env id>/ (e.g. results)")
     demo.add_argument("--demonstrations", type=int, default=defaults.demonstrations)
-    demo.add_argument("--pretrain-steps", type=int, default=defaults.pretrain_steps, help="default: the cpu preset's")
+    demo.add_argument("--pretrain-preset", default=defaults.pretrain_preset,
+                      help="BC preset (cpu; Diamond and Cross: cpu_k20, with the zoo file's progress flags)")
+    demo.add_argument("--pretrain-steps", type=int, default=defaults.pretrain_steps, help="default: the preset's")
     demo.add_argument("--timesteps", type=int, default=defaults.pacact_timesteps,
                       help="PAC-ACT chunk steps per seed (default: zoo_configs/pac_ppo_cpu.yml's n_timesteps)")
     demo.add_argument("--episodes", type=int, default=defaults.eval_episodes, help="evaluation episodes per seed")

@@ -220,9 +220,12 @@ def run_demo(out: str | Path = "runs/demo", config: DemoConfig | None = None, zo
 
     dataset, act_dir = out / "dataset", out / "act"
     demonstrations = cfg.demonstrations or preset.episodes
+    zoo_run = build_run(zoo_config, cfg.env_id, algo_cls=PACPPO)
+    progress_state = bool(zoo_run.env_kwargs.get("progress_state", False))  # the zoo section's observation
     stage("collect", dataset.exists(), lambda: print(record_dataset(
         cfg.env_id, demonstrations, dataset, seed=cfg.seed, variability=cfg.expert_variability,
-        environment_state=preset.environment_state, cameras=None if preset.images else ())))
+        environment_state=preset.environment_state, cameras=None if preset.images else (),
+        progress_state=progress_state)))
     stage("pretrain", act_dir.exists(), lambda: pretrain(
         dataset, act_dir, preset=cfg.pretrain_preset, steps=cfg.pretrain_steps, resume=True, seed=cfg.seed,
         log_dir=out / "act_tb"))
@@ -231,7 +234,7 @@ def run_demo(out: str | Path = "runs/demo", config: DemoConfig | None = None, zo
                  episodes=cfg.eval_episodes, progress=progress).to_dict())))
 
     run_dirs = {seed: out / "logs" / "pac_ppo" / f"{cfg.env_id}_s{seed}" for seed in cfg.pacact_seeds}
-    total = int(cfg.pacact_timesteps or build_run(zoo_config, cfg.env_id, algo_cls=PACPPO).n_timesteps)
+    total = int(cfg.pacact_timesteps or zoo_run.n_timesteps)
     train_kwargs = dict(env_id=cfg.env_id, conf=zoo_config, pretrained=act_dir, log_folder=out / "logs",
                         n_timesteps=total, save_freq=cfg.checkpoint_freq, eval_freq=cfg.validation_freq,
                         eval_episodes=cfg.validation_episodes)
