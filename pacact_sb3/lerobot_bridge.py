@@ -353,7 +353,8 @@ def load_act_checkpoint(
         raise FileNotFoundError(f"{path} is not a LeRobot ACT checkpoint: missing {missing}")
     config = PreTrainedConfig.from_pretrained(path, local_files_only=True)
     if config.type != "act":
-        raise ValueError(f"{path} holds a {config.type!r} policy, not ACT")
+        raise ValueError(f"{path} holds a {config.type!r} policy, not ACT: PAC-ACT post-trains ACT (lerobot-train "
+                         "--policy.type=act)")
     config.device = device
     # The weights come from model.safetensors: never ask torchvision for ImageNet weights (no network here).
     config.pretrained_backbone_weights = None
