@@ -183,6 +183,27 @@ class PretrainPreset:
         return flags
 
 
+# 2 CPU cores: no cameras (joints + the part's position, which ACT accepts instead of images), FFN 1024,
+# no CVAE (~0.2 s per batch-32 step), K=100 and c0=10 kept. Sized for a BC policy that succeeds often but not
+# always, as the paper's (60% on Contour). Measured at 300 steps (150 deterministic Contour episodes, seeds
+# 22/32/42): 10 demonstrations 64%, 30 demonstrations (the demo's) 72.7% at training seed 0 on one thread (78.7%
+# on two); over training seeds 0-5 72.7-100%, 87% +- 12% (results/diagnosis/bc_gap/). ~2 min on 2 cores.
+CPU = PretrainPreset(
+    name="cpu",
+    images=False,
+    environment_state=True,
+    steps=300,
+    episodes=30,
+    batch_size=32,
+    lr=1e-4,
+    lr_backbone=1e-4,
+    dim_feedforward=1024,
+    use_vae=False,
+    cache_items=True,
+    log_freq=10,
+    save_freq=100,
+)
+
 PRESETS: dict[str, PretrainPreset] = {
     # Paper Sec. "PPO Training Configuration": ResNet-18, 4 x 256 encoder, K=100, c0=10, 200k steps on two
     # RGB cameras + joints, LeRobot's ACT defaults otherwise (CVAE, batch 8, lr 1e-5). A GPU job.
@@ -199,67 +220,19 @@ PRESETS: dict[str, PretrainPreset] = {
         log_freq=200,
         save_freq=20_000,
     ),
-    # 2 CPU cores: no cameras (joints + the part's position, which ACT accepts instead of images), FFN 1024,
-    # no CVAE (~0.2 s per batch-32 step), K=100 and c0=10 kept. Sized for a BC policy that succeeds often but not
-    # always, as the paper's (60% on Contour). Measured at 300 steps (150 deterministic Contour episodes, seeds
-    # 22/32/42): 10 demonstrations 64%, 30 demonstrations (the demo's) 78.7%; about 2 min of training on 2 cores.
-    "cpu": PretrainPreset(
-        name="cpu",
-        images=False,
-        environment_state=True,
-        steps=300,
-        episodes=30,
-        batch_size=32,
-        lr=1e-4,
-        lr_backbone=1e-4,
-        dim_feedforward=1024,
-        use_vae=False,
-        cache_items=True,
-        log_freq=10,
-        save_freq=100,
-    ),
+    "cpu": CPU,
     # Diamond and Cross on CPU: the cpu preset with a K=20 chunk (c0=10 kept) and 2,500 steps (7.5-10 min on one
     # core). Record with the touched regions in the state (pacact collect ... --environment-state
     # --progress-state): both tasks revisit a state with a different next action. Measured (50 episodes, seed
     # 1000, 30 demonstrations): Diamond 78% and 46% (training seeds 0, 1; 32% without the flags; the cpu preset
     # 0%); Cross 28%, 0% (training seed 1) and 2% (60 demonstrations): not reliable. README "BC on Diamond and
     # Cross", benchmarks/bc_diagnosis.py.
-    "cpu_k20": PretrainPreset(
-        name="cpu_k20",
-        images=False,
-        environment_state=True,
-        steps=2_500,
-        episodes=30,
-        batch_size=32,
-        lr=1e-4,
-        lr_backbone=1e-4,
-        chunk_size=20,
-        dim_feedforward=1024,
-        use_vae=False,
-        cache_items=True,
-        log_freq=10,
-        save_freq=500,
-    ),
+    "cpu_k20": replace(CPU, name="cpu_k20", steps=2_500, chunk_size=20, save_freq=500),
     # Square Assembly on 2 CPU cores (robosuite's delta actions at 20 Hz): the cpu preset with K=20 (c0=10 kept).
     # K=100 (5 s of deltas) did not fit: 1000 steps on 50 demonstrations gave 0/50 successes (300: 0/50), K=20
     # 8/50 at 1000 steps, 13/50 and 5/50 in two 2000-step runs (~4 min on 2 cores). Record without cameras,
     # with the nut pose (pacact collect --env SquareAssembly-v0 ... --cameras --environment-state).
-    "square_cpu": PretrainPreset(
-        name="square_cpu",
-        images=False,
-        environment_state=True,
-        steps=2_000,
-        episodes=50,
-        batch_size=32,
-        lr=1e-4,
-        lr_backbone=1e-4,
-        chunk_size=20,
-        dim_feedforward=1024,
-        use_vae=False,
-        cache_items=True,
-        log_freq=10,
-        save_freq=500,
-    ),
+    "square_cpu": replace(CPU, name="square_cpu", steps=2_000, episodes=50, chunk_size=20, save_freq=500),
     # Tests: a few steps of a tiny transformer (the ResNet-18 backbone is the smallest ACT accepts).
     "tiny": PretrainPreset(
         name="tiny",
