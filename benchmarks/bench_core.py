@@ -58,6 +58,13 @@ def make_checkpoint(out: Path, args) -> Path:
     return out
 
 
+def peak_rss_mb() -> float:
+    """This process's peak RSS in MB (``VmHWM`` from /proc: unlike ``ru_maxrss`` it is not inherited from the
+    parent across fork + exec)."""
+    line = next(x for x in Path("/proc/self/status").read_text().splitlines() if x.startswith("VmHWM:"))
+    return int(line.split()[1]) / 1024
+
+
 def timed_interleaved(fns: dict, n: int) -> dict[str, list[float]]:
     """Time each function n times, round-robin, so load from other processes hits all of them alike."""
     for fn in fns.values():

@@ -27,7 +27,7 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import torch
-from bench_core import timed_interleaved
+from bench_core import peak_rss_mb, timed_interleaved
 
 import pacact_sb3  # noqa: F401  (registers the envs)
 from pacact_sb3.deploy import DeployedActor, export_onnx, onnx_session
@@ -94,16 +94,7 @@ def decision_functions(ckpt: Path, onnx: Path, obs: dict[str, np.ndarray], rows=
     return fns
 
 
-def memory_mb(field: str) -> float:
-    """``VmHWM`` (peak RSS) or ``VmRSS`` of this process in MB, from /proc: unlike ``ru_maxrss`` it is not
-    inherited from the parent across fork + exec."""
-    for line in Path("/proc/self/status").read_text().splitlines():
-        if line.startswith(f"{field}:"):
-            return int(line.split()[1]) / 1024
-    raise KeyError(field)
-
-
-def peak_rss_mb(ckpt: Path, onnx: Path, image_size: int, row: str, decisions: int, threads: int
+def row_peak_rss_mb(ckpt: Path, onnx: Path, image_size: int, row: str, decisions: int, threads: int
                 ) -> tuple[float, float]:
     """Peak RSS of a fresh process that loads one row's policy and makes ``decisions`` decisions, and the part of
     it the policy adds (over the same process after its imports)."""
@@ -133,12 +124,12 @@ def main() -> None:
         obs = {"observation.state": rng.normal(-0.5, 0.2, 6).astype(np.float32),
                **{f"observation.images.{cam}": rng.integers(0, 256, (size, size, 3), dtype=np.uint8)
                   for cam in CAMERAS}}
-        before = memory_mb("VmHWM")  # interpreter and imports
+        before = peak_rss_mb()  # interpreter and imports
         fn = decision_functions(Path(args.ckpt), Path(args.onnx), obs, rows=(args.rss_of,))[args.rss_of]
         with torch.inference_mode():
             for _ in range(args.decisions):
                 fn()
-        print(before, memory_mb("VmHWM"))
+        print(before, peak_rss_mb())
         return
 
     report = {"threads": args.threads, "decisions": args.decisions, "architecture": "paper preset (ResNet-18, "
@@ -153,7 +144,7 @@ def main() -> None:
                 reference = np.asarray(fns[ROWS[1]]())
                 errors = {row: float(np.abs(np.asarray(fn()) - reference).max()) for row, fn in fns.items()}
                 seconds = timed_interleaved(fns, args.decisions)
-            rss = {row: peak_rss_mb(ckpt, onnx, size, row, args.decisions, args.threads) for row in ROWS}
+            rss = {row: row_peak_rss_mb(ckpt, onnx, size, row, args.decisions, args.threads) for row in ROWS}
         lerobot_ms = latency_stats(seconds[ROWS[0]])["latency_mean_ms"]
         rows = {}
         print(f"\n{size} px, two cameras, {args.threads} threads, {args.decisions} decisions (ms per decision)")

@@ -54,14 +54,9 @@ class Timers:
         setattr(obj, name, timed)
 
 
-def peak_rss_mb() -> float:
-    """This process's peak RSS (``VmHWM``; ``ru_maxrss`` would include the parent's, inherited across exec)."""
-    line = next(x for x in Path("/proc/self/status").read_text().splitlines() if x.startswith("VmHWM:"))
-    return int(line.split()[1]) / 1024
-
-
 def measure(checkpoint: str, iterations: int, seed: int, vec_env: str = "dummy") -> dict:
     """Train ``iterations`` iterations of the cpu preset from ``checkpoint``; return timings and losses."""
+    from bench_core import peak_rss_mb
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.logger import configure
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv

@@ -25,7 +25,7 @@ import numpy as np
 import torch
 from torch import Tensor, nn
 
-from .lerobot_bridge import OBS_IMAGES_PREFIX, env_kwargs_from_features, rendering_settings, resolve_checkpoint
+from .lerobot_bridge import OBS_IMAGES_PREFIX, checkpoint_env_kwargs, resolve_checkpoint
 from .networks import ACTChunkActor, build_actor, predict_chunk
 
 FORMAT = "pacact-onnx-actor/1"
@@ -85,17 +85,15 @@ def _actor_source(model: str | os.PathLike) -> tuple[ACTChunkActor, dict[str, An
     """The actor, env settings and a label of a PAC-ACT zip or a LeRobot checkpoint (c = its n_action_steps)."""
     path = Path(model)
     if path.suffix == ".zip":
-        from .pac_ppo import PACPPO
+        from .evaluation.runners import SB3Runner
 
         if not path.is_file():
             raise FileNotFoundError(f"no PAC-ACT model at {path}")
-        policy = PACPPO.load(path, device="cpu").policy
-        kwargs = env_kwargs_from_features(policy.lerobot_config.input_features)
-        return policy.actor, {**kwargs, **policy.rendering} if kwargs["cameras"] else kwargs, str(path)
+        runner = SB3Runner(path)
+        return runner.model.policy.actor, runner.env_kwargs(), str(path)
     folder = resolve_checkpoint(path)
     actor, policy, _, _ = build_actor(folder, _n_action_steps(folder))
-    kwargs = env_kwargs_from_features(policy.config.input_features)
-    return actor, {**kwargs, **rendering_settings(folder)} if kwargs["cameras"] else kwargs, str(folder)
+    return actor, checkpoint_env_kwargs(policy.config.input_features, folder), str(folder)
 
 
 def _n_action_steps(folder: Path) -> int:

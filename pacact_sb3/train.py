@@ -126,9 +126,10 @@ def latest_checkpoint(run_dir: Path) -> Path | None:
 def resume_point(run_dir: Path) -> tuple[Path | None, int]:
     """The model a rerun continues from, and its chunk steps: the newest readable checkpoint, or the final model
     if that is newer; ``(None, 0)`` for a new run."""
-    candidates = [(saved_steps(path), path) for path in (latest_checkpoint(run_dir), run_dir / "final_model.zip")
-                  if path is not None and path.exists()]
-    candidates = [(steps, path) for steps, path in candidates if steps is not None]
+    checkpoint, final = latest_checkpoint(run_dir), run_dir / "final_model.zip"  # the checkpoint is read already
+    candidates = [(checkpoint_steps(checkpoint), checkpoint)] if checkpoint is not None else []
+    if final.exists() and (steps := saved_steps(final)) is not None:
+        candidates.append((steps, final))
     if not candidates:
         return None, 0
     steps, path = max(candidates)
