@@ -63,6 +63,18 @@ def load_policy(path: str, chunk_size: int):
     return policy, checkpoint_env_kwargs(policy.lerobot_config.input_features, policy.pretrained_path)
 
 
+def set_correlation(policy, correlation: float) -> None:
+    """Sample with AR(1) noise correlation ρ along the chunk's steps (``noise_correlation``; 0: independent)."""
+    from stable_baselines3.common.distributions import DiagGaussianDistribution
+
+    from pacact_sb3.distributions import ChunkCorrelatedGaussian
+
+    size = policy.action_space.shape[0]
+    policy.noise_correlation = correlation
+    policy.action_dist = (ChunkCorrelatedGaussian(size, policy.step_action_dim, correlation) if correlation
+                          else DiagGaussianDistribution(size))
+
+
 def set_noise(policy, log_std: float | None) -> None:
     """Fix log σ (normalised units, as the cpu preset): the per-dimension action-std scale stays the policy's."""
     if policy.noise_space != "normalized":
@@ -152,6 +164,8 @@ def main() -> None:
     parser.add_argument("--rescue", type=float, default=None, help="re-run deterministic failures with this log σ "
                                                                     "from --rescue-at on")
     parser.add_argument("--rescue-at", type=int, default=300)
+    parser.add_argument("--correlation", type=float, default=0.0,
+                        help="AR(1) correlation ρ of the noise along the chunk (noise_correlation); 0: independent")
     parser.add_argument("--json", help="write rows and episodes here")
     args = parser.parse_args()
     torch.set_num_threads(1)
@@ -166,6 +180,7 @@ def main() -> None:
     for item in args.policies:
         label, path = item.split("=", 1)
         policy, env_kwargs = load_policy(path, args.chunk_size)
+        set_correlation(policy, args.correlation)
         env = gym.make(args.env, max_episode_steps=max_steps, **env_kwargs)
         settings = [("deterministic", None)] + [(f"log σ {s:+.1f}", s) for s in args.log_std]
         det = None
@@ -199,8 +214,9 @@ def main() -> None:
     if args.json:
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)
         with open(args.json, "w") as f:
-            json.dump({"env": args.env, "seed": args.seed, "episodes": args.episodes, "max_steps": max_steps,
-                       "policies": args.policies, "wall_s": wall, "rows": rows,
+            json.dump({"env": args.env, "seed": args.seed, "correlation": args.correlation,
+                       "episodes": args.episodes, "max_steps": max_steps, "policies": args.policies,
+                       "wall_s": wall, "rows": rows,
                        "shared_deterministic_failures": common, "per_episode": episodes_out}, f,
                       indent=1)
 

@@ -36,6 +36,7 @@ from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 from torch import nn
 
+from .distributions import ChunkCorrelatedGaussian
 from .lerobot_bridge import checkpoint_digest, rendering_settings, resolve_checkpoint, save_act_checkpoint
 from .networks import (
     ACTChunkActor,
@@ -84,6 +85,9 @@ class ACTActorCriticPolicy(ActorCriticPolicy):
     :param critic_lr_scale: critic lr / actor lr (paper: 1e-5 / 1e-6 = 10); log σ uses the actor's lr.
     :param value_hidden: hidden widths of the value MLP (paper: 256, 256).
     :param chunk_size: c; PACPPO passes the wrapper's. If None, c = action-space size / checkpoint d_a.
+    :param noise_correlation: ρ, AR(1) correlation of each action dimension's noise along the chunk's c steps
+        (:class:`~pacact_sb3.distributions.ChunkCorrelatedGaussian`; not in the paper). 0 (default): the paper's
+        independent noise.
     """
 
     def __init__(
@@ -101,6 +105,7 @@ class ACTActorCriticPolicy(ActorCriticPolicy):
         value_hidden: tuple[int, ...] = (256, 256),
         chunk_size: int | None = None,
         noise_space: str = "env",
+        noise_correlation: float = 0.0,
         processors: tuple | None = None,
         pretrained_ref: dict[str, Any] | None = None,
         **kwargs: Any,
@@ -118,7 +123,7 @@ class ACTActorCriticPolicy(ActorCriticPolicy):
         self.pretrained_ref = pretrained_ref
         self.critic_kind, self.keep_cvae = critic, keep_cvae
         self.critic_lr_scale, self.value_hidden = float(critic_lr_scale), tuple(value_hidden)
-        self.chunk_size, self.noise_space = chunk_size, noise_space
+        self.chunk_size, self.noise_space, self.noise_correlation = chunk_size, noise_space, float(noise_correlation)
         kwargs.setdefault("features_extractor_class", RawObservation)
         kwargs.setdefault("normalize_images", False)
         kwargs["ortho_init"] = False  # never re-initialise pretrained weights
@@ -160,6 +165,8 @@ class ACTActorCriticPolicy(ActorCriticPolicy):
         assert isinstance(self.action_dist, DiagGaussianDistribution), "ACT policies need a Box action space"
         # Eq. (4): a ~ N(μ_θ(s), Σ), Σ = diag(σ²): learnable, state-independent log σ (env units)
         self.step_action_dim = step_dim
+        if self.noise_correlation:
+            self.action_dist = ChunkCorrelatedGaussian(total, step_dim, self.noise_correlation)
         self.log_std = nn.Parameter(torch.full((total,), float(self.log_std_init)))
         # env units per normalised action unit, per chunk dim: σ_env = σ·scale with noise_space="normalized"
         self.register_buffer("action_scale", action_scale(unnorm, step_dim).repeat(self.chunk_size), persistent=False)
@@ -192,7 +199,8 @@ class ACTActorCriticPolicy(ActorCriticPolicy):
     def _get_constructor_parameters(self) -> dict[str, Any]:
         data = super()._get_constructor_parameters()
         data.update(critic=self.critic_kind, keep_cvae=self.keep_cvae, critic_lr_scale=self.critic_lr_scale,
-                    value_hidden=self.value_hidden, chunk_size=self.chunk_size, noise_space=self.noise_space)
+                    value_hidden=self.value_hidden, chunk_size=self.chunk_size, noise_space=self.noise_space,
+                    noise_correlation=self.noise_correlation)
         for key in ("net_arch", "activation_fn", "ortho_init"):
             data.pop(key, None)
         return self.standalone_kwargs(data)
@@ -212,7 +220,10 @@ class ACTActorCriticPolicy(ActorCriticPolicy):
         dimensions, the actions that ran (a chunk cut short by the end of its episode)."""
         if chunk_steps is None:
             return distribution.log_prob(actions)  # Eq. (2): log π over the flattened c·d_a chunk
-        per_dim = distribution.distribution.log_prob(actions)
+        if isinstance(distribution, ChunkCorrelatedGaussian):
+            per_dim = distribution.log_prob_per_step_dim(actions)
+        else:
+            per_dim = distribution.distribution.log_prob(actions)
         executed = torch.arange(per_dim.shape[1], device=per_dim.device) < chunk_steps[:, None] * self.step_action_dim
         return (per_dim * executed).sum(dim=1)
 

@@ -8,12 +8,14 @@ import numpy as np
 import pytest
 import torch
 import yaml
+from stable_baselines3.common.distributions import DiagGaussianDistribution
 from stable_baselines3.common.env_util import make_vec_env
 from tiny_act import make_tiny_checkpoint
 
 import pacact_sb3  # noqa: F401
 from pacact_sb3 import PACPPO, ACTActorCriticPolicy, ChunkStepWrapper
 from pacact_sb3.demo import ZOO_CPU
+from pacact_sb3.distributions import ChunkCorrelatedGaussian
 
 torch.set_num_threads(1)
 
@@ -52,6 +54,7 @@ def test_paper_defaults_unchanged():
     assert algo["log_std_final"] is None  # the paper learns log σ
     assert algo["cut_short"] == "executed"  # the chunk-level MDP's meaning, not a tunable departure
     assert inspect.signature(ACTActorCriticPolicy).parameters["noise_space"].default == "env"
+    assert inspect.signature(ACTActorCriticPolicy).parameters["noise_correlation"].default == 0.0
     with open("zoo_configs/pac_ppo.yml") as f:
         paper = yaml.safe_load(f)["MetalTouch-Contour-v0"]
     assert "normalize_values" not in paper and "noise_space" not in paper["policy_kwargs"]
@@ -68,6 +71,8 @@ def test_bad_option_values_are_refused(ckpt):
         _model(ckpt, penalty_space="rad")
     with pytest.raises(ValueError, match="noise_space"):
         _model(ckpt, policy_kwargs=dict(noise_space="joint"))
+    with pytest.raises(ValueError, match="noise_correlation"):
+        _model(ckpt, policy_kwargs=dict(noise_correlation=1.0))
 
 
 @pytest.mark.parametrize("space, scale", [("env", 1.0), ("normalized", ACTION_STD)])
@@ -78,6 +83,49 @@ def test_noise_space_scales_sigma_by_the_action_std(ckpt, space, scale):
     obs = {k: torch.as_tensor(v) for k, v in model.env.reset().items()}
     std = policy.get_distribution(obs).distribution.stddev
     torch.testing.assert_close(std, torch.full_like(std, np.exp(-3.0) * scale), atol=1e-7, rtol=1e-5)
+
+
+def test_correlated_noise_is_the_ar1_gaussian_it_names():
+    """Density, entropy and samples of ChunkCorrelatedGaussian against torch's full-covariance Gaussian."""
+    c, d, rho = 5, 3, 0.8
+    mean, log_std = torch.randn(4, c * d, dtype=torch.float64), 0.3 * torch.randn(c * d, dtype=torch.float64) - 1
+    dist = ChunkCorrelatedGaussian(c * d, d, rho).proba_distribution(mean, log_std)
+    corr = rho ** (torch.arange(c)[:, None] - torch.arange(c)[None, :]).abs().double()
+    std = log_std.exp()
+    full = torch.distributions.MultivariateNormal(mean, torch.kron(corr, torch.eye(d, dtype=torch.float64))
+                                                  * std[:, None] * std[None, :])
+    actions = torch.randn(4, c * d, dtype=torch.float64)
+    torch.testing.assert_close(dist.log_prob(actions), full.log_prob(actions), rtol=1e-5, atol=1e-4)
+    torch.testing.assert_close(dist.entropy().expand(4), full.entropy(), rtol=1e-5, atol=1e-4)
+    # the first k steps' terms are the marginal density of those steps (a chunk cut short after k)
+    k = 2
+    marginal = torch.distributions.MultivariateNormal(mean[:, : k * d], full.covariance_matrix[..., : k * d, : k * d])
+    torch.testing.assert_close(dist.log_prob_per_step_dim(actions)[:, : k * d].sum(1), marginal.log_prob(
+        actions[:, : k * d]), rtol=1e-5, atol=1e-4)
+    torch.manual_seed(0)
+    samples = dist.proba_distribution(mean[:1].expand(20000, -1), log_std).sample() - mean[:1]
+    lag1 = (samples[:, :-d] * samples[:, d:]).mean(0) / (std[:-d] * std[d:])
+    assert abs(lag1.mean().item() - rho) < 0.02 and abs(samples.std(0) / std - 1).max() < 0.03
+    independent = ChunkCorrelatedGaussian(c * d, d, 0.0).proba_distribution(mean, log_std)
+    torch.testing.assert_close(independent.log_prob(actions), DiagGaussianDistribution(c * d).proba_distribution(
+        mean, log_std).log_prob(actions))
+
+
+def test_correlated_noise_trains_saves_and_scores_cut_short_chunks(ckpt, tmp_path):
+    model = _model(ckpt, _venv(max_episode_steps=12), policy_kwargs=dict(noise_correlation=0.9))
+    _collect(model)
+    policy, buf = model.policy, model.rollout_buffer
+    assert isinstance(policy.action_dist, ChunkCorrelatedGaussian)
+    obs = {k: torch.as_tensor(v[:, 0]) for k, v in buf.observations.items()}
+    actions, steps = torch.as_tensor(buf.actions[:, 0]), torch.as_tensor(buf.chunk_steps[:, 0])
+    with torch.no_grad():
+        per_dim = policy.get_distribution(obs).log_prob_per_step_dim(actions)
+    executed = torch.arange(48) < steps[:, None] * 6
+    np.testing.assert_allclose(buf.log_probs[:, 0], (per_dim * executed).sum(1), rtol=1e-5)
+    model.train()
+    model.save(tmp_path / "m.zip")
+    loaded = PACPPO.load(tmp_path / "m.zip", env=_venv())
+    assert loaded.policy.noise_correlation == 0.9 and isinstance(loaded.policy.action_dist, ChunkCorrelatedGaussian)
 
 
 def test_cut_short_chunks_are_scored_over_executed_actions(ckpt):
