@@ -1,8 +1,11 @@
 """Shared test fixtures."""
 
 import socket
+from collections.abc import Callable
+from pathlib import Path
 
 import pytest
+from tiny_act import STATE_ONLY, make_tiny_checkpoint, tiny_zoo_yaml
 
 
 @pytest.fixture(scope="module")
@@ -19,3 +22,21 @@ def offline():
 
         mp.setattr(socket.socket, "connect", guarded_connect)
         yield
+
+
+@pytest.fixture(scope="module")
+def state_ckpt(tmp_path_factory) -> Path:
+    """A tiny state-only ACT checkpoint (MetalTouch made with ``STATE_ONLY``), one per test module."""
+    return make_tiny_checkpoint(tmp_path_factory.mktemp("ckpt") / "act", **STATE_ONLY)
+
+
+@pytest.fixture()
+def tiny_conf(tmp_path) -> Callable[..., Path]:
+    """Write :func:`tiny_act.tiny_zoo_yaml` (its arguments) to ``tmp_path/tiny.yml``; return the path."""
+
+    def write(**kwargs) -> Path:
+        path = tmp_path / "tiny.yml"
+        path.write_text(tiny_zoo_yaml(**kwargs))
+        return path
+
+    return write

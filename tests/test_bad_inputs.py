@@ -16,7 +16,7 @@ import numpy as np
 import pacact_envs  # noqa: F401  (registers the env ids)
 import pytest
 import torch
-from tiny_act import make_tiny_checkpoint
+from tiny_act import STATE_ONLY, make_tiny_checkpoint
 
 from pacact_sb3 import ChunkStepWrapper
 from pacact_sb3.cli import UsageError, main
@@ -25,20 +25,7 @@ from pacact_sb3.zoo import ZooConfigError, build_run
 torch.set_num_threads(1)
 ENV_ID = "MetalTouch-Contour-v0"
 REPO = Path(__file__).resolve().parents[1]
-TINY_YAML = """
-MetalTouch-Contour-v0:
-  n_envs: 1
-  n_timesteps: 16
-  n_steps: 8
-  batch_size: 8
-  n_epochs: 1
-  env_wrapper:
-    - pacact_sb3.ChunkStepWrapper:
-        chunk_size: 4
-  env_kwargs:
-    cameras: []
-    environment_state: true
-"""
+TINY = dict(n_envs=1, n_steps=8)
 
 
 def snapshot(folder: Path) -> dict[str, bytes]:
@@ -54,11 +41,6 @@ def cli_error(capsys, argv: list[str], status: int = 2) -> str:
     assert len(err.splitlines()) == 1 and "Traceback" not in err, err
     assert err.startswith(f"pacact {argv[0]}: error: "), err
     return err
-
-
-@pytest.fixture(scope="module")
-def ckpt(tmp_path_factory):
-    return make_tiny_checkpoint(tmp_path_factory.mktemp("ckpt") / "act", cameras=(), environment_state=True)
 
 
 @pytest.fixture(scope="module")
@@ -153,7 +135,7 @@ def test_ctrl_c_exits_130_without_a_traceback(monkeypatch, capsys):
 
 
 # ---------------------------------------------------------------------------- 9: before the work
-def test_eval_checks_out_episodes_and_every_policy_before_any_episode(tmp_path, ckpt, capsys, monkeypatch):
+def test_eval_checks_out_episodes_and_every_policy_before_any_episode(tmp_path, state_ckpt, capsys, monkeypatch):
     import pacact_sb3.evaluation.rollout as rollout
 
     def no_episode(*args, **kwargs):
@@ -162,49 +144,48 @@ def test_eval_checks_out_episodes_and_every_policy_before_any_episode(tmp_path, 
     monkeypatch.setattr(rollout, "_run_episode", no_episode)
     blocker = tmp_path / "a_file"
     blocker.write_text("notes")
-    err = cli_error(capsys, ["eval", "--env", ENV_ID, "--policy", str(ckpt), "--out", str(blocker / "eval")])
+    err = cli_error(capsys, ["eval", "--env", ENV_ID, "--policy", str(state_ckpt), "--out", str(blocker / "eval")])
     assert "cannot be created" in err and str(blocker) in err
     assert blocker.read_text() == "notes"
     out = tmp_path / "eval"
-    err = cli_error(capsys, ["eval", "--env", ENV_ID, "--compare", str(ckpt), str(tmp_path / "gone.zip"),
+    err = cli_error(capsys, ["eval", "--env", ENV_ID, "--compare", str(state_ckpt), str(tmp_path / "gone.zip"),
                              "--out", str(out)])
     assert "gone.zip" in err and not out.exists()
-    err = cli_error(capsys, ["eval", "--env", ENV_ID, "--policy", str(ckpt), "--episodes", "0", "--out", str(out)])
+    err = cli_error(capsys, ["eval", "--env", ENV_ID, "--policy", str(state_ckpt), "--episodes", "0", "--out",
+                             str(out)])
     assert "--episodes must be >= 1" in err and not out.exists()
 
 
-@pytest.mark.parametrize(("line", "problem"), [
-    ("  n_epochs: two", "key 'n_epochs': expected a positive integer, got 'two'"),
-    ("  n_envs: two", "key 'n_envs': expected a positive integer, got 'two'"),
-    ("  batch_size: 0", "key 'batch_size': expected a positive integer, got 0"),
-    ("  gamma: high", "key 'gamma': expected a number"),
-    ("  ent_coef: [1]", "key 'ent_coef': expected a number"),
-    ("  learning_rate: {a: 1}", "key 'learning_rate': expected a number or a schedule"),
-    ("  seed: 3", "key 'seed': set the seed with `pacact train --seed`"),
+@pytest.mark.parametrize(("key", "value", "problem"), [
+    ("n_epochs", "two", "key 'n_epochs': expected a positive integer, got 'two'"),
+    ("n_envs", "two", "key 'n_envs': expected a positive integer, got 'two'"),
+    ("batch_size", 0, "key 'batch_size': expected a positive integer, got 0"),
+    ("gamma", "high", "key 'gamma': expected a number"),
+    ("ent_coef", [1], "key 'ent_coef': expected a number"),
+    ("learning_rate", {"a": 1}, "key 'learning_rate': expected a number or a schedule"),
+    ("seed", 3, "key 'seed': set the seed with `pacact train --seed`"),
 ])
-def test_yaml_values_are_type_checked_naming_file_section_and_key(tmp_path, line, problem):
+def test_yaml_values_are_type_checked_naming_file_section_and_key(tiny_conf, key, value, problem):
     from pacact_sb3 import PACPPO
 
-    path = tmp_path / "bad.yml"
-    path.write_text(TINY_YAML + line + "\n")
+    path = tiny_conf(**{**TINY, key: value})
     with pytest.raises(ZooConfigError) as caught:
         build_run(path, ENV_ID, algo_cls=PACPPO)
     assert str(caught.value).startswith(f"{path} [{ENV_ID}] ") and problem in str(caught.value)
 
 
-def test_params_values_are_checked_before_any_env_or_model(tmp_path, ckpt, capsys):
-    conf = tmp_path / "tiny.yml"
-    conf.write_text(TINY_YAML)
+def test_params_values_are_checked_before_any_env_or_model(tmp_path, tiny_conf, state_ckpt, capsys):
+    conf = tiny_conf(**TINY)
     logs = tmp_path / "logs"
-    err = cli_error(capsys, ["train", "--env", ENV_ID, "-conf", str(conf), "--pretrained", str(ckpt), "-f",
+    err = cli_error(capsys, ["train", "--env", ENV_ID, "-conf", str(conf), "--pretrained", str(state_ckpt), "-f",
                              str(logs), "-params", "n_epochs:two"])
     assert f"-params [{ENV_ID}] key 'n_epochs': expected a positive integer, got 'two'" in err
     assert not logs.exists()
 
 
 # ------------------------------------------------------------------------------ 10: the right message
-def test_unknown_env_id_lists_this_packages_ids(ckpt, tmp_path, capsys):
-    err = cli_error(capsys, ["eval", "--env", "MetalTouch-Contur-v0", "--policy", str(ckpt), "--out",
+def test_unknown_env_id_lists_this_packages_ids(state_ckpt, tmp_path, capsys):
+    err = cli_error(capsys, ["eval", "--env", "MetalTouch-Contur-v0", "--policy", str(state_ckpt), "--out",
                              str(tmp_path / "e")])
     assert "unknown env id 'MetalTouch-Contur-v0'" in err and "SquareAssembly-v0" in err and "Hopper" not in err
 
@@ -225,7 +206,7 @@ def test_a_metal_touch_vision_policy_on_square_says_it_was_trained_for_another_e
 def test_edited_config_json_says_it_disagrees_with_the_weights(tmp_path):
     from pacact_sb3.lerobot_bridge import load_act_checkpoint
 
-    edited = make_tiny_checkpoint(tmp_path / "act", cameras=(), environment_state=True)
+    edited = make_tiny_checkpoint(tmp_path / "act", **STATE_ONLY)
     config = json.loads((edited / "config.json").read_text())
     config["output_features"]["action"]["shape"] = [7]
     (edited / "config.json").write_text(json.dumps(config))

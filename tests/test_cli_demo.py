@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 import torch
 from lerobot.policies.act.modeling_act import ACTPolicy
+from tiny_act import STATE_ONLY, make_tiny_checkpoint, tiny_zoo_yaml
 
 import pacact_sb3  # noqa: F401
 from pacact_sb3.cli import main
@@ -15,30 +16,13 @@ from pacact_sb3.pretrain import get_preset
 
 torch.set_num_threads(1)
 ENV_ID = "MetalTouch-Contour-v0"
-TINY_ZOO = """
-MetalTouch-Contour-v0:
-  n_envs: 2
-  n_timesteps: 16
-  policy: 'ACTPolicy'
-  n_steps: 8
-  batch_size: 8
-  n_epochs: 1
-  learning_rate: lin_1e-4
-  env_wrapper:
-    - pacact_sb3.ChunkStepWrapper:
-        chunk_size: 8
-  env_kwargs:
-    cameras: []
-    environment_state: true
-  policy_kwargs: "dict(log_std_init=-5.5)"
-"""
 
 
 @pytest.fixture(scope="module")
 def demo_run(tmp_path_factory):
     root = tmp_path_factory.mktemp("demo")
     zoo = root / "tiny_zoo.yml"
-    zoo.write_text(TINY_ZOO)
+    zoo.write_text(tiny_zoo_yaml(chunk_size=8, n_steps=8, policy_kwargs="dict(log_std_init=-5.5)"))
     config = DemoConfig(demonstrations=2, pretrain_preset=replace(get_preset("tiny"), images=False),
                         eval_episodes=2, eval_seeds=(42,), pacact_seeds=(0, 1),
                         validation_freq=8, validation_episodes=1)
@@ -109,9 +93,7 @@ def test_eval_rejects_a_policy_that_does_not_exist(tmp_path):
 
 
 def test_eval_refuses_a_checkpoint_that_does_not_fit_the_env(tmp_path):
-    from tiny_act import make_tiny_checkpoint
-
-    wide = make_tiny_checkpoint(tmp_path / "wide", cameras=(), environment_state=True, action_dim=7)
+    wide = make_tiny_checkpoint(tmp_path / "wide", **STATE_ONLY, action_dim=7)
     with pytest.raises(ValueError, match=r"'action': the policy expects shape \(7,\), the env gives \(6,\)"):
         main(["--debug", "eval", "--env", ENV_ID, "--policy", str(wide), "--episodes", "1", "--out",
               str(tmp_path / "e")])

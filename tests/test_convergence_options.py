@@ -10,7 +10,7 @@ import torch
 import yaml
 from stable_baselines3.common.distributions import DiagGaussianDistribution
 from stable_baselines3.common.env_util import make_vec_env
-from tiny_act import make_tiny_checkpoint
+from tiny_act import STATE_ONLY
 
 import pacact_sb3  # noqa: F401
 from pacact_sb3 import PACPPO, ACTActorCriticPolicy, ChunkStepWrapper
@@ -20,13 +20,7 @@ from pacact_sb3.distributions import ChunkCorrelatedGaussian
 torch.set_num_threads(1)
 
 ENV_ID = "MetalTouch-Contour-v0"
-STATE_ONLY = dict(cameras=(), environment_state=True)
 ACTION_STD = 0.2  # tiny_act.synthetic_stats
-
-
-@pytest.fixture(scope="module")
-def ckpt(tmp_path_factory):
-    return str(make_tiny_checkpoint(tmp_path_factory.mktemp("ckpt") / "state", cameras=(), environment_state=True))
 
 
 def _venv(n_envs=2, chunk_size=8, max_episode_steps=None):
@@ -37,7 +31,7 @@ def _venv(n_envs=2, chunk_size=8, max_episode_steps=None):
 
 def _model(ckpt, venv=None, policy_kwargs=None, **kwargs):
     kwargs = {"n_steps": 8, "batch_size": 16, "n_epochs": 1, "seed": 0, **kwargs}
-    return PACPPO("ACTPolicy", venv or _venv(), policy_kwargs={"pretrained_path": ckpt, **(policy_kwargs or {})},
+    return PACPPO("ACTPolicy", venv or _venv(), policy_kwargs={"pretrained_path": str(ckpt), **(policy_kwargs or {})},
                   **kwargs)
 
 
@@ -64,20 +58,20 @@ def test_paper_defaults_unchanged():
     assert "noise_space='normalized'" in cpu["policy_kwargs"] and cpu["normalize_values"] is True
 
 
-def test_bad_option_values_are_refused(ckpt):
+def test_bad_option_values_are_refused(state_ckpt):
     with pytest.raises(ValueError, match="cut_short"):
-        _model(ckpt, cut_short="half")
+        _model(state_ckpt, cut_short="half")
     with pytest.raises(ValueError, match="penalty_space"):
-        _model(ckpt, penalty_space="rad")
+        _model(state_ckpt, penalty_space="rad")
     with pytest.raises(ValueError, match="noise_space"):
-        _model(ckpt, policy_kwargs=dict(noise_space="joint"))
+        _model(state_ckpt, policy_kwargs=dict(noise_space="joint"))
     with pytest.raises(ValueError, match="noise_correlation"):
-        _model(ckpt, policy_kwargs=dict(noise_correlation=1.0))
+        _model(state_ckpt, policy_kwargs=dict(noise_correlation=1.0))
 
 
 @pytest.mark.parametrize("space, scale", [("env", 1.0), ("normalized", ACTION_STD)])
-def test_noise_space_scales_sigma_by_the_action_std(ckpt, space, scale):
-    model = _model(ckpt, policy_kwargs=dict(log_std_init=-3.0, noise_space=space))
+def test_noise_space_scales_sigma_by_the_action_std(state_ckpt, space, scale):
+    model = _model(state_ckpt, policy_kwargs=dict(log_std_init=-3.0, noise_space=space))
     policy = model.policy
     torch.testing.assert_close(policy.action_scale, torch.full((48,), ACTION_STD), atol=1e-6, rtol=1e-6)
     obs = {k: torch.as_tensor(v) for k, v in model.env.reset().items()}
@@ -111,8 +105,8 @@ def test_correlated_noise_is_the_ar1_gaussian_it_names():
         mean, log_std).log_prob(actions))
 
 
-def test_correlated_noise_trains_saves_and_scores_cut_short_chunks(ckpt, tmp_path):
-    model = _model(ckpt, _venv(max_episode_steps=12), policy_kwargs=dict(noise_correlation=0.9))
+def test_correlated_noise_trains_saves_and_scores_cut_short_chunks(state_ckpt, tmp_path):
+    model = _model(state_ckpt, _venv(max_episode_steps=12), policy_kwargs=dict(noise_correlation=0.9))
     _collect(model)
     policy, buf = model.policy, model.rollout_buffer
     assert isinstance(policy.action_dist, ChunkCorrelatedGaussian)
@@ -128,10 +122,10 @@ def test_correlated_noise_trains_saves_and_scores_cut_short_chunks(ckpt, tmp_pat
     assert loaded.policy.noise_correlation == 0.9 and isinstance(loaded.policy.action_dist, ChunkCorrelatedGaussian)
 
 
-def test_cut_short_chunks_are_scored_over_executed_actions(ckpt):
+def test_cut_short_chunks_are_scored_over_executed_actions(state_ckpt):
     """Time limit 12 with c = 8: every second chunk runs 4 actions; its log-prob covers 4·6 dims, not 48."""
     def collected(cut_short):  # each model seeded at construction and collected at once: the same samples
-        model = _model(ckpt, _venv(max_episode_steps=12), cut_short=cut_short)
+        model = _model(state_ckpt, _venv(max_episode_steps=12), cut_short=cut_short)
         with torch.no_grad():  # V(s) = 5 everywhere, so the bootstrap correction is known
             model.policy.critic.value_head[-1].weight.zero_()
             model.policy.critic.value_head[-1].bias.fill_(5.0)
@@ -163,8 +157,8 @@ def test_cut_short_chunks_are_scored_over_executed_actions(ckpt):
     executed.train()
 
 
-def test_normalized_values_keep_outputs_and_fit_standardised_targets(ckpt, tmp_path):
-    model = _model(ckpt, normalize_values=True)
+def test_normalized_values_keep_outputs_and_fit_standardised_targets(state_ckpt, tmp_path):
+    model = _model(state_ckpt, normalize_values=True)
     _collect(model)
     buf = model.rollout_buffer
     obs = {k: torch.as_tensor(v[:, 0]) for k, v in buf.observations.items()}
@@ -183,10 +177,10 @@ def test_normalized_values_keep_outputs_and_fit_standardised_targets(ckpt, tmp_p
     assert loaded.normalize_values and loaded.return_rms.count == model.return_rms.count
 
 
-def test_penalty_space_normalized_divides_by_the_action_std(ckpt):
+def test_penalty_space_normalized_divides_by_the_action_std(state_ckpt):
     penalties = {}
     for space in ("env", "normalized"):
-        model = _model(ckpt, penalty_space=space)
+        model = _model(state_ckpt, penalty_space=space)
         with torch.no_grad():  # move the actor's mean by 0.01 normalised units on every dimension
             model.policy.actor.act.action_head.bias.add_(0.01)
         penalties[space] = np.concatenate(_collect(model).penalties)
@@ -195,8 +189,8 @@ def test_penalty_space_normalized_divides_by_the_action_std(ckpt):
     np.testing.assert_allclose(penalties["normalized"], 2.0 * 48 * 0.01**2, rtol=1e-3)
 
 
-def test_critic_gradients_clipped_separately(ckpt):
-    model = _model(ckpt, critic_max_grad_norm=0.01, max_grad_norm=1e6)
+def test_critic_gradients_clipped_separately(state_ckpt):
+    model = _model(state_ckpt, critic_max_grad_norm=0.01, max_grad_norm=1e6)
     _collect(model)
     data = next(model.rollout_buffer.get(16))
     values, log_prob, _ = model.policy.evaluate_actions(data.observations, data.actions)
@@ -209,7 +203,7 @@ def test_critic_gradients_clipped_separately(ckpt):
     assert norm(groups["actor"]).item() > 0.01  # untouched by the critic's bound
 
 
-def test_log_std_schedule_is_set_per_rollout_and_not_learned(ckpt, tmp_path):
+def test_log_std_schedule_is_set_per_rollout_and_not_learned(state_ckpt, tmp_path):
     """log σ −2 → −4 over the first half of 64 chunk steps (4 rollouts of 16): −2, −3, −4, −4 at the rollouts'
     starts, the samples drawn with it, and train() leaves it where the schedule put it."""
     seen = []
@@ -221,7 +215,7 @@ def test_log_std_schedule_is_set_per_rollout_and_not_learned(ckpt, tmp_path):
         def _on_step(self):
             return True
 
-    model = _model(ckpt, policy_kwargs=dict(log_std_init=-2.0), log_std_final=-4.0, log_std_anneal=0.5,
+    model = _model(state_ckpt, policy_kwargs=dict(log_std_init=-2.0), log_std_final=-4.0, log_std_anneal=0.5,
                    learning_rate=1e-2)
     assert not model.policy.log_std.requires_grad
     model.learn(64, callback=AtRolloutStart())
@@ -237,9 +231,9 @@ def test_log_std_schedule_is_set_per_rollout_and_not_learned(ckpt, tmp_path):
     loaded = PACPPO.load(tmp_path / "m.zip")
     assert loaded.log_std_final == -4.0 and loaded.log_std_anneal == 0.5 and not loaded.policy.log_std.requires_grad
 
-    learned = _model(ckpt, policy_kwargs=dict(log_std_init=-2.0), learning_rate=1e-2)  # the default: learned
+    learned = _model(state_ckpt, policy_kwargs=dict(log_std_init=-2.0), learning_rate=1e-2)  # the default: learned
     assert learned.policy.log_std.requires_grad
     learned.learn(32)
     assert not torch.equal(learned.policy.log_std, torch.full_like(learned.policy.log_std, -2.0))
     with pytest.raises(ValueError, match="log_std_anneal"):
-        _model(ckpt, log_std_final=-4.0, log_std_anneal=0.0)
+        _model(state_ckpt, log_std_final=-4.0, log_std_anneal=0.0)

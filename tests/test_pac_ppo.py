@@ -11,7 +11,7 @@ import torch
 from stable_baselines3 import PPO
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.logger import configure
-from tiny_act import make_tiny_checkpoint
+from tiny_act import STATE_ONLY, make_tiny_checkpoint
 
 import pacact_sb3  # noqa: F401
 from pacact_sb3 import PACPPO, ChunkStepWrapper
@@ -21,14 +21,8 @@ from pacact_sb3.pac_ppo import kl_k3
 # One thread: on a shared 2-core machine, 2 OpenMP threads competing with other jobs ran ~30x slower.
 torch.set_num_threads(1)
 
-STATE_ONLY = dict(cameras=(), environment_state=True)
 IMAGES = dict(cameras=("front",), image_size=32)
 ENV_ID = "MetalTouch-Contour-v0"
-
-
-@pytest.fixture(scope="module")
-def state_ckpt(tmp_path_factory):
-    return str(make_tiny_checkpoint(tmp_path_factory.mktemp("ckpt") / "state", cameras=(), environment_state=True))
 
 
 @pytest.fixture(scope="module")
@@ -43,7 +37,7 @@ def _venv(n_envs=2, chunk_size=8, env_kwargs=STATE_ONLY, baseline=None):
 
 def _model(ckpt, venv=None, **kwargs):
     kwargs = {"n_steps": 16, "n_epochs": 2, "seed": 0, **kwargs}
-    policy_kwargs = {"pretrained_path": ckpt, **kwargs.pop("policy_kwargs", {})}
+    policy_kwargs = {"pretrained_path": str(ckpt), **kwargs.pop("policy_kwargs", {})}
     return PACPPO("ACTPolicy", venv or _venv(), policy_kwargs=policy_kwargs, **kwargs)
 
 
@@ -65,7 +59,7 @@ def test_gamma_is_gamma_to_the_c_and_defaults(state_ckpt):
     assert _model(state_ckpt, _venv(chunk_size=4)).gamma == pytest.approx(0.99**4)
     with pytest.raises(ValueError, match="ChunkStepWrapper"):
         PACPPO("ACTPolicy", make_vec_env(ENV_ID, n_envs=1, env_kwargs=STATE_ONLY),
-               policy_kwargs=dict(pretrained_path=state_ckpt))
+               policy_kwargs=dict(pretrained_path=str(state_ckpt)))
 
 
 def test_penalty_zero_at_construction_and_kl_term(state_ckpt):

@@ -9,6 +9,7 @@ os.environ["HF_HUB_OFFLINE"] = "1"
 import pytest
 import torch
 from pacact_envs.recording import RENDERING_FILE, record_dataset
+from tiny_act import tiny_zoo_yaml
 
 import pacact_sb3  # noqa: F401
 from pacact_sb3.evaluation.runners import LeRobotACTRunner
@@ -18,22 +19,6 @@ from pacact_sb3.train import train
 
 torch.set_num_threads(1)
 ENV_ID = "MetalTouch-Contour-v0"
-ZOO = """
-MetalTouch-Contour-v0:
-  n_envs: 1
-  n_timesteps: 4
-  policy: 'ACTPolicy'
-  n_steps: 4
-  batch_size: 4
-  n_epochs: 1
-  env_wrapper:
-    - pacact_sb3.ChunkStepWrapper:
-        chunk_size: 4
-  env_kwargs:
-    cameras: [front]
-    image_size: 32
-    visual_meshes: {visual_meshes}
-"""
 
 
 @pytest.fixture(scope="module")
@@ -54,7 +39,9 @@ def test_rendering_travels_from_dataset_to_checkpoint_and_evaluation(detailed_me
 def test_train_refuses_other_rendering_and_writes_nothing(detailed_mesh_checkpoint, tmp_path):
     _, checkpoint = detailed_mesh_checkpoint
     for visual_meshes in ("false", "true"):
-        (tmp_path / f"zoo_{visual_meshes}.yml").write_text(ZOO.format(visual_meshes=visual_meshes))
+        env_kwargs = {"cameras": ["front"], "image_size": 32, "visual_meshes": visual_meshes == "true"}
+        (tmp_path / f"zoo_{visual_meshes}.yml").write_text(tiny_zoo_yaml(n_envs=1, n_timesteps=4, batch_size=4,
+                                                                         env_kwargs=env_kwargs))
     with pytest.raises(ValueError, match="visual_meshes=True.*visual_meshes=False"):
         train(ENV_ID, tmp_path / "zoo_false.yml", pretrained=checkpoint, log_folder=tmp_path / "logs",
               progress_bar=False, verbose=0)

@@ -10,7 +10,7 @@ import numpy as np
 import optuna
 import pytest
 import torch
-from tiny_act import make_tiny_checkpoint
+from tiny_act import STATE_ONLY, make_tiny_checkpoint, tiny_zoo_yaml
 
 import pacact_sb3  # noqa: F401
 from pacact_sb3 import PACPPO, ChunkStepWrapper
@@ -19,27 +19,8 @@ from pacact_sb3.zoo_train import ALGO, main, register, sample_pac_ppo_params
 torch.set_num_threads(1)
 ENV_ID = "MetalTouch-Contour-v0"
 REPO_CONFIGS = Path(__file__).resolve().parents[1] / "zoo_configs"
-TINY_YAML = """
-MetalTouch-Contour-v0:
-  n_envs: 2
-  n_timesteps: 16
-  policy: 'ACTPolicy'
-  n_steps: 4
-  batch_size: 8
-  n_epochs: 1
-  learning_rate: lin_1e-4
-  beta1: 3.0
-  beta2: 2.0
-  normalize_values: true
-  cut_short: executed
-  env_wrapper:
-    - pacact_sb3.ChunkStepWrapper:
-        chunk_size: 4
-  env_kwargs:
-    cameras: []
-    environment_state: true
-  policy_kwargs: "dict(log_std_init=-4.0, critic_lr_scale=5.0)"
-"""
+TINY = dict(beta1=3.0, beta2=2.0, normalize_values=True, cut_short="executed",
+            policy_kwargs="dict(log_std_init=-4.0, critic_lr_scale=5.0)")
 
 
 def _pacppo_parameters() -> set[str]:
@@ -89,8 +70,8 @@ def test_sampler_gives_valid_pac_ppo_kwargs():
 
 def test_one_experiment_through_rl_zoo3_then_enjoy(tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
-    make_tiny_checkpoint(tmp_path / "act", cameras=(), environment_state=True)
-    (tmp_path / "tiny.yml").write_text(TINY_YAML)
+    make_tiny_checkpoint(tmp_path / "act", **STATE_ONLY)
+    (tmp_path / "tiny.yml").write_text(tiny_zoo_yaml(**TINY))
     main(["--algo", ALGO, "--env", ENV_ID, "-conf", "tiny.yml", "--pretrained", "act", "-f", "logs", "--seed", "0",
           "--eval-freq", "8", "--eval-episodes", "1", "--save-freq", "8", "--verbose", "0"])
     run = tmp_path / "logs" / ALGO / f"{ENV_ID}_1"
@@ -121,7 +102,7 @@ def test_pacact_train_reads_the_file_through_rl_zoo3(tmp_path):
     from pacact_sb3.zoo import build_run
 
     path = tmp_path / "tiny.yml"
-    path.write_text(TINY_YAML + "  clip_range_vf: null\n")
+    path.write_text(tiny_zoo_yaml(**TINY, clip_range_vf=None))
     run = build_run(path, ENV_ID, {"n_epochs": 3}, algo_cls=PACPPO)
     assert isinstance(run.algo_kwargs["learning_rate"], SimpleLinearSchedule)  # rl-zoo3's own schedule object
     assert run.algo_kwargs["learning_rate"](0.5) == pytest.approx(5e-5) and run.algo_kwargs["n_epochs"] == 3

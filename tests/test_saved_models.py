@@ -17,7 +17,7 @@ import stable_baselines3.common.base_class as sb3_base
 import torch
 from stable_baselines3 import PPO
 from stable_baselines3.common.env_util import make_vec_env
-from tiny_act import make_tiny_checkpoint
+from tiny_act import STATE_ONLY, make_tiny_checkpoint
 
 import pacact_sb3  # noqa: F401
 from pacact_sb3 import PACPPO, ChunkStepWrapper
@@ -27,23 +27,6 @@ from pacact_sb3.train import latest_checkpoint, train
 
 torch.set_num_threads(1)
 ENV_ID = "MetalTouch-Contour-v0"
-STATE_ONLY = dict(cameras=(), environment_state=True)
-TINY_YAML = """
-MetalTouch-Contour-v0:
-  n_envs: 2
-  n_timesteps: 16
-  policy: 'ACTPolicy'
-  n_steps: 4
-  batch_size: 8
-  n_epochs: 1
-  learning_rate: !!float 1e-4
-  env_wrapper:
-    - pacact_sb3.ChunkStepWrapper:
-        chunk_size: 4
-  env_kwargs:
-    cameras: []
-    environment_state: true
-"""
 
 
 def _venv():
@@ -59,17 +42,15 @@ def _obs():
 
 
 @pytest.fixture()
-def conf(tmp_path):
-    path = tmp_path / "tiny.yml"
-    path.write_text(TINY_YAML)
-    return path
+def conf(tiny_conf):
+    return tiny_conf(learning_rate=1e-4)
 
 
 @pytest.fixture()
 def trained_zip(tmp_path, monkeypatch):
     """A model post-trained from a checkpoint given by a *relative* path, saved; and its prediction."""
     monkeypatch.chdir(tmp_path)
-    make_tiny_checkpoint(tmp_path / "act", cameras=(), environment_state=True)
+    make_tiny_checkpoint(tmp_path / "act", **STATE_ONLY)
     model = PACPPO("ACTPolicy", _venv(), n_steps=4, batch_size=8, n_epochs=1, learning_rate=1e-4, seed=0,
                    policy_kwargs=dict(pretrained_path="act"))
     model.learn(8)
@@ -93,7 +74,7 @@ def test_zip_loads_from_elsewhere_with_the_checkpoint_moved_replaced_or_gone(tra
     shutil.move(tmp_path / "act", tmp_path / "moved")
     for prediction in predictions():
         np.testing.assert_allclose(prediction, expected, atol=1e-6)
-    make_tiny_checkpoint(tmp_path / "act", seed=1, cameras=(), environment_state=True)  # another checkpoint
+    make_tiny_checkpoint(tmp_path / "act", seed=1, **STATE_ONLY)  # another checkpoint
     for prediction in predictions():
         np.testing.assert_allclose(prediction, expected, atol=1e-6)  # its statistics do not leak in
 
@@ -145,7 +126,7 @@ def _run(conf, ckpt, log, **kwargs):
 
 
 def test_truncated_newest_checkpoint_falls_back(conf, tmp_path):
-    ckpt = make_tiny_checkpoint(tmp_path / "act", cameras=(), environment_state=True)
+    ckpt = make_tiny_checkpoint(tmp_path / "act", **STATE_ONLY)
     final = _run(conf, ckpt, tmp_path / "logs", save_freq=8)
     run_dir = final.parent
     newest = latest_checkpoint(run_dir)
@@ -160,7 +141,7 @@ def test_truncated_newest_checkpoint_falls_back(conf, tmp_path):
 
 
 def test_finished_run_is_left_alone_and_changed_hyperparameters_are_refused(conf, tmp_path, capsys):
-    ckpt = make_tiny_checkpoint(tmp_path / "act", cameras=(), environment_state=True)
+    ckpt = make_tiny_checkpoint(tmp_path / "act", **STATE_ONLY)
     final = _run(conf, ckpt, tmp_path / "logs", save_freq=0)
     run_dir = final.parent
     saved = {p: p.read_bytes() for p in (final, run_dir / "config.yml")}

@@ -244,16 +244,16 @@ def test_zoo_square_sections_parse():
 def test_tiny_learn(tmp_path):
     import torch
     from stable_baselines3.common.env_util import make_vec_env
-    from tiny_act import make_tiny_checkpoint
+    from tiny_act import STATE_ONLY, make_tiny_checkpoint
 
     from pacact_sb3 import PACPPO, ChunkStepWrapper
     from pacact_sb3.evaluation.rollout import evaluate
     from pacact_sb3.evaluation.runners import SB3Runner
 
     torch.set_num_threads(1)
-    ckpt = make_tiny_checkpoint(tmp_path / "act", cameras=(), environment_state=True, state_dim=9, env_dim=7,
+    ckpt = make_tiny_checkpoint(tmp_path / "act", **STATE_ONLY, state_dim=9, env_dim=7,
                                 action_dim=7)
-    venv = make_vec_env(ENV_ID, n_envs=2, seed=0, env_kwargs={"cameras": (), "environment_state": True},
+    venv = make_vec_env(ENV_ID, n_envs=2, seed=0, env_kwargs=STATE_ONLY,
                         wrapper_class=ChunkStepWrapper, wrapper_kwargs={"chunk_size": 8})
     model = PACPPO("ACTPolicy", venv, n_steps=8, batch_size=16, n_epochs=1, seed=0,
                    policy_kwargs={"pretrained_path": str(ckpt), "log_std_init": -3.0})

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 import torch
 from gymnasium import spaces
-from tiny_act import make_tiny_checkpoint
+from tiny_act import STATE_ONLY, make_tiny_checkpoint
 
 import pacact_sb3  # noqa: F401  (registers the env ids)
 from pacact_sb3 import ChunkStepWrapper
@@ -13,7 +13,6 @@ from pacact_sb3 import ChunkStepWrapper
 # One thread: on a shared 2-core machine, 2 OpenMP threads competing with other jobs ran ~30x slower.
 torch.set_num_threads(1)
 
-STATE_ONLY = dict(cameras=(), environment_state=True)
 
 
 class CountingEnv(gym.Env):
@@ -61,11 +60,6 @@ def test_early_stop_inside_chunk():
     assert env.unwrapped.render_observations  # restored after an early stop
 
 
-@pytest.fixture(scope="module")
-def state_ckpt(tmp_path_factory):
-    return make_tiny_checkpoint(tmp_path_factory.mktemp("ckpt") / "act", cameras=(), environment_state=True)
-
-
 def test_metal_touch_chunk_info_and_baseline_penalty(state_ckpt):
     env = ChunkStepWrapper(gym.make("MetalTouch-Contour-v0", **STATE_ONLY), chunk_size=8, baseline=str(state_ckpt))
     obs, _ = env.reset(seed=0)
@@ -83,7 +77,7 @@ def test_metal_touch_chunk_info_and_baseline_penalty(state_ckpt):
 
 def test_bad_inputs_are_clear_errors(tmp_path, state_ckpt):
     make = lambda **kw: gym.make("MetalTouch-Contour-v0", **kw)  # noqa: E731
-    wide = make_tiny_checkpoint(tmp_path / "wide", cameras=(), environment_state=True, action_dim=7)
+    wide = make_tiny_checkpoint(tmp_path / "wide", **STATE_ONLY, action_dim=7)
     with pytest.raises(ValueError, match="action size is 7"):
         ChunkStepWrapper(make(**STATE_ONLY), 8, baseline=str(wide))
     with pytest.raises(ValueError, match="exceeds the checkpoint's chunk_size=10"):

@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 import torch
 from lerobot.policies.act.modeling_act import ACTPolicy
-from tiny_act import make_tiny_checkpoint
 
 import pacact_sb3  # noqa: F401
 from pacact_sb3 import PACPPO, ChunkStepWrapper
@@ -18,36 +17,11 @@ torch.set_num_threads(1)
 ENV_ID = "MetalTouch-Contour-v0"
 REPO_CONFIGS = Path(__file__).resolve().parents[1] / "zoo_configs"
 
-TINY_YAML = """
-MetalTouch-Contour-v0:
-  n_envs: 2
-  n_timesteps: 32
-  policy: 'ACTPolicy'
-  n_steps: 8
-  batch_size: 8
-  n_epochs: 1
-  learning_rate: lin_1e-4
-  clip_range: 0.2
-  env_wrapper:
-    - pacact_sb3.ChunkStepWrapper:
-        chunk_size: 4
-  env_kwargs:
-    cameras: []
-    environment_state: true
-  policy_kwargs: "dict(log_std_init=-4.0, critic_lr_scale=5.0)"
-"""
-
-
-@pytest.fixture(scope="module")
-def ckpt(tmp_path_factory):
-    return make_tiny_checkpoint(tmp_path_factory.mktemp("ckpt") / "act", cameras=(), environment_state=True)
-
 
 @pytest.fixture()
-def tiny_conf(tmp_path):
-    path = tmp_path / "tiny.yml"
-    path.write_text(TINY_YAML)
-    return path
+def conf(tiny_conf):
+    return tiny_conf(n_timesteps=32, n_steps=8, clip_range=0.2,
+                     policy_kwargs="dict(log_std_init=-4.0, critic_lr_scale=5.0)")
 
 
 def test_repo_configs_parse_for_every_env():
@@ -67,8 +41,8 @@ def test_repo_configs_parse_for_every_env():
     assert paper.algo_kwargs["learning_rate"](1.0) == pytest.approx(1e-6)
 
 
-def test_schedules_policy_kwargs_and_wrapper(tiny_conf):
-    run = build_run(tiny_conf, ENV_ID, algo_cls=PACPPO)
+def test_schedules_policy_kwargs_and_wrapper(conf):
+    run = build_run(conf, ENV_ID, algo_cls=PACPPO)
     lr = run.algo_kwargs["learning_rate"]
     assert lr(1.0) == pytest.approx(1e-4) and lr(0.5) == pytest.approx(5e-5)  # lin_: linear to 0
     assert run.algo_kwargs["clip_range"](0.3) == pytest.approx(0.2)  # constant
@@ -81,10 +55,10 @@ def test_schedules_policy_kwargs_and_wrapper(tiny_conf):
     env.close()
 
 
-def test_overrides_are_parsed_like_the_zoo(tiny_conf):
+def test_overrides_are_parsed_like_the_zoo(conf):
     overrides = parse_overrides(["n_epochs:3", "learning_rate:lin_2e-5", "policy_kwargs:dict(log_std_init=-3.0)"])
     assert overrides["n_epochs"] == 3
-    run = build_run(tiny_conf, ENV_ID, overrides, algo_cls=PACPPO)
+    run = build_run(conf, ENV_ID, overrides, algo_cls=PACPPO)
     assert run.algo_kwargs["n_epochs"] == 3
     assert run.algo_kwargs["learning_rate"](1.0) == pytest.approx(2e-5)
     assert run.policy_kwargs == {"log_std_init": -3.0}
@@ -115,8 +89,8 @@ def test_bad_yaml_names_file_section_and_key(tmp_path, yaml_text, message):
     assert str(path) in str(err.value)
 
 
-def test_train_writes_run_folder_and_exports(tiny_conf, ckpt, tmp_path):
-    final = train(ENV_ID, tiny_conf, pretrained=ckpt, log_folder=tmp_path / "logs", save_freq=16, eval_freq=16,
+def test_train_writes_run_folder_and_exports(conf, state_ckpt, tmp_path):
+    final = train(ENV_ID, conf, pretrained=state_ckpt, log_folder=tmp_path / "logs", save_freq=16, eval_freq=16,
                   eval_episodes=1, eval_max_steps=16, progress_bar=False, verbose=0)
     run_dir = final.parent
     assert final.exists() and (run_dir / "config.yml").exists() and (run_dir / "best_model.zip").exists()
@@ -128,7 +102,7 @@ def test_train_writes_run_folder_and_exports(tiny_conf, ckpt, tmp_path):
     assert model.num_timesteps >= 32
 
     # a longer run in the same folder continues from the final model, validation history kept
-    train(ENV_ID, tiny_conf, pretrained=ckpt, log_folder=tmp_path / "logs", save_freq=16, eval_freq=16,
+    train(ENV_ID, conf, pretrained=state_ckpt, log_folder=tmp_path / "logs", save_freq=16, eval_freq=16,
           eval_episodes=1, eval_max_steps=16, progress_bar=False, verbose=0, n_timesteps=model.num_timesteps + 32)
     resumed = np.load(run_dir / "eval" / "evaluations.npz")["history"]
     assert np.array_equal(resumed[: len(history)], history) and resumed[len(history):, 0].min() > history[-1, 0]
@@ -139,7 +113,7 @@ def test_train_writes_run_folder_and_exports(tiny_conf, ckpt, tmp_path):
     assert policy.config.n_action_steps == 4 and not policy.config.use_vae
 
 
-def test_interrupted_train_resumes_num_timesteps(tiny_conf, ckpt, tmp_path, monkeypatch):
+def test_interrupted_train_resumes_num_timesteps(conf, state_ckpt, tmp_path, monkeypatch):
     calls = {"n": 0}
     original = PACPPO.train
 
@@ -150,10 +124,10 @@ def test_interrupted_train_resumes_num_timesteps(tiny_conf, ckpt, tmp_path, monk
         original(self)
 
     monkeypatch.setattr(PACPPO, "train", interrupt_on_second_update)
-    kwargs = dict(pretrained=ckpt, log_folder=tmp_path / "logs", params={"n_timesteps": 48}, save_freq=0,
+    kwargs = dict(pretrained=state_ckpt, log_folder=tmp_path / "logs", params={"n_timesteps": 48}, save_freq=0,
                   eval_freq=0, progress_bar=False, verbose=0)
     with pytest.raises(KeyboardInterrupt):
-        train(ENV_ID, tiny_conf, **kwargs)
+        train(ENV_ID, conf, **kwargs)
     run_dir = tmp_path / "logs" / "pac_ppo" / f"{ENV_ID}_s0"
     saved = latest_checkpoint(run_dir)
     assert saved is not None
@@ -162,11 +136,11 @@ def test_interrupted_train_resumes_num_timesteps(tiny_conf, ckpt, tmp_path, monk
     assert interrupted.num_timesteps == 32 and interrupted._n_updates == 1
 
     monkeypatch.setattr(PACPPO, "train", original)
-    resumed = PACPPO.load(train(ENV_ID, tiny_conf, **kwargs))
+    resumed = PACPPO.load(train(ENV_ID, conf, **kwargs))
     assert resumed.num_timesteps == 48  # continued from 32: only the remaining rollout ran
     assert resumed._n_updates == 2
 
 
-def test_train_rejects_missing_checkpoint(tiny_conf, tmp_path):
+def test_train_rejects_missing_checkpoint(conf, tmp_path):
     with pytest.raises(FileNotFoundError, match="no checkpoint at"):
-        train(ENV_ID, tiny_conf, pretrained=tmp_path / "nothing", log_folder=tmp_path, progress_bar=False)
+        train(ENV_ID, conf, pretrained=tmp_path / "nothing", log_folder=tmp_path, progress_bar=False)

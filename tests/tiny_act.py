@@ -6,9 +6,11 @@ from pathlib import Path
 
 import numpy as np
 import torch
+import yaml
 
 IMAGE_SIZE = 32
 CAMERAS = ("front",)
+STATE_ONLY = {"cameras": (), "environment_state": True}  # env kwargs a state-only tiny checkpoint fits
 
 
 def tiny_act_config(cameras=CAMERAS, image_size: int = IMAGE_SIZE, environment_state: bool = False,
@@ -71,3 +73,18 @@ def make_tiny_checkpoint(out_dir: str | Path, seed: int = 0, **config_kwargs) ->
     pre.save_pretrained(out_dir)
     post.save_pretrained(out_dir)
     return out_dir
+
+
+def tiny_zoo_yaml(env_id: str = "MetalTouch-Contour-v0", chunk_size: int = 4, env_kwargs: dict | None = None,
+                  **hyperparams) -> str:
+    """A zoo-style YAML file with one tiny PAC-ACT section (state-only env unless ``env_kwargs``).
+
+    :param hyperparams: keys that replace or add to the defaults (2 envs, 16 chunk steps of 4 per update).
+    """
+    section = {
+        "n_envs": 2, "n_timesteps": 16, "policy": "ACTPolicy", "n_steps": 4, "batch_size": 8, "n_epochs": 1,
+        "learning_rate": "lin_1e-4", "env_wrapper": [{"pacact_sb3.ChunkStepWrapper": {"chunk_size": chunk_size}}],
+        "env_kwargs": {"cameras": [], "environment_state": True} if env_kwargs is None else env_kwargs,
+        **hyperparams,
+    }
+    return yaml.safe_dump({env_id: section}, sort_keys=False)
