@@ -32,12 +32,12 @@ from pathlib import Path
 import gymnasium as gym
 import mujoco
 import numpy as np
+import pacact_envs  # noqa: F401  (registers the env ids)
 import pandas as pd
 import torch
 from pacact_envs.metal_touch import MetalTouchExpert
 from pacact_envs.metal_touch.tasks import stop_position
 
-import pacact_sb3  # noqa: F401  (registers the ids)
 from pacact_sb3.lerobot_bridge import checkpoint_env_kwargs, load_act_checkpoint
 
 HORIZON = 10  # the executed part of a chunk (n_action_steps)

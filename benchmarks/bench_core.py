@@ -21,13 +21,13 @@ from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
+import pacact_envs  # noqa: F401  (registers the env ids)
 import torch
 from stable_baselines3.common.env_util import make_vec_env
 
-import pacact_sb3  # noqa: F401
 from pacact_sb3 import PACPPO, ChunkStepWrapper
-from pacact_sb3.evaluation.metrics import latency_stats
 from pacact_sb3.lerobot_bridge import load_act_checkpoint, observation_to_batch
+from pacact_sb3.metrics import latency_stats
 
 
 def make_checkpoint(out: Path, args) -> Path:

@@ -26,13 +26,13 @@ from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
+import pacact_envs  # noqa: F401  (registers the env ids)
 import torch
 from bench_core import peak_rss_mb, timed_interleaved
 
-import pacact_sb3  # noqa: F401  (registers the envs)
 from pacact_sb3.deploy import DeployedActor, export_onnx, onnx_session
-from pacact_sb3.evaluation.metrics import latency_stats
 from pacact_sb3.lerobot_bridge import load_act_checkpoint, observation_to_batch
+from pacact_sb3.metrics import latency_stats
 from pacact_sb3.networks import build_actor
 from pacact_sb3.pretrain import PRESETS
 

@@ -27,9 +27,8 @@ for _var, _value in (("OMP_NUM_THREADS", "1"), ("MKL_NUM_THREADS", "1"), ("OPENB
 import gymnasium as gym  # noqa: E402
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
+import pacact_envs  # noqa: E402,F401  (registers the env ids)
 from pacact_envs.metal_touch import MetalTouchExpert  # noqa: E402
-
-import pacact_sb3  # noqa: E402,F401  (registers the ids)
 
 SEED = 0
 

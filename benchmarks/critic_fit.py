@@ -21,10 +21,10 @@ import json
 
 import gymnasium as gym
 import numpy as np
+import pacact_envs  # noqa: F401  (registers the env ids)
 import torch
 from stable_baselines3.common.utils import explained_variance
 
-import pacact_sb3  # noqa: F401  (registers the env ids)
 from pacact_sb3 import ACTActorCriticPolicy, ChunkStepWrapper
 from pacact_sb3.lerobot_bridge import env_kwargs_from_features, load_act_checkpoint
 

@@ -32,9 +32,9 @@ from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
+import pacact_envs  # noqa: F401  (registers the env ids)
 import torch
 
-import pacact_sb3  # noqa: F401  (registers the env ids)
 from pacact_sb3.evaluation.rollout import default_max_steps, episode_seeds
 from pacact_sb3.lerobot_bridge import checkpoint_env_kwargs
 

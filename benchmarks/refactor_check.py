@@ -51,14 +51,18 @@ def _cli(*argv: str) -> None:
 
 
 def _scalars(tb_dir: Path) -> dict[str, list[tuple[int, float]]]:
-    """Every logged scalar (losses, KL, log σ, penalties, eval/*) by tag, as (step, value); time/* excluded."""
+    """Every logged scalar (losses, KL, log σ, penalties, eval/*) by tag, as (step, value); timings excluded."""
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
     (events,) = {p.parent for p in tb_dir.rglob("events.out.tfevents.*")}
     accumulator = EventAccumulator(str(events), size_guidance={"scalars": 0})
     accumulator.Reload()
     return {tag: [(e.step, e.value) for e in accumulator.Scalars(tag)]
-            for tag in sorted(accumulator.Tags()["scalars"]) if not tag.startswith("time/")}
+            for tag in sorted(accumulator.Tags()["scalars"]) if not _is_timing(tag)}
+
+
+def _is_timing(tag: str) -> bool:
+    return tag.startswith("time/") or tag == "rollout/baseline_time_share"
 
 
 def _eval_figures(out: Path) -> dict:
@@ -126,6 +130,8 @@ def main() -> None:
     args = parser.parse_args()
     if args.compare:
         before, after = (json.loads(p.read_text()) for p in args.compare)
+        for figures in (before, after):  # timings (not figures) in files written before they were left out
+            figures["train_scalars"] = {k: v for k, v in figures["train_scalars"].items() if not _is_timing(k)}
         differ = [key for key in sorted({*before, *after}) if before.get(key) != after.get(key)]
         print("identical" if not differ else f"differ: {differ}")
         raise SystemExit(1 if differ else 0)

@@ -6,9 +6,8 @@ import os
 # threads competing with MuJoCo and other processes (measured). Only effective before torch is imported.
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
-import pacact_envs  # noqa: E402,F401  (registers the gymnasium ids, sets MUJOCO_GL=egl)
-
-# Public API, imported lazily (torch + SB3 + LeRobot take seconds; `import pacact_sb3` for env ids stays fast).
+# Public API, imported lazily (torch + SB3 + LeRobot take seconds). The env ids are the env package's:
+# `import pacact_envs` registers them (the library's modules that make envs by id import it).
 _LAZY = {"ChunkStepWrapper": ".wrappers", "ACTActorCriticPolicy": ".policies", "PACPPO": ".pac_ppo"}
 __all__ = ["ACTActorCriticPolicy", "ChunkStepWrapper", "PACPPO"]
 

@@ -32,7 +32,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .zoo import packaged_config
+from .configs import packaged_config
 
 if TYPE_CHECKING:
     from .pretrain import PretrainPreset

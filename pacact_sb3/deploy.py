@@ -25,8 +25,9 @@ import numpy as np
 import torch
 from torch import Tensor, nn
 
-from .lerobot_bridge import OBS_IMAGES_PREFIX, checkpoint_env_kwargs, resolve_checkpoint
+from .lerobot_bridge import OBS_IMAGES_PREFIX, checkpoint_env_kwargs, model_env_kwargs, resolve_checkpoint
 from .networks import ACTChunkActor, build_actor, predict_chunk
+from .pac_ppo import PACPPO
 
 FORMAT = "pacact-onnx-actor/1"
 OPSET = 17
@@ -85,12 +86,10 @@ def _actor_source(model: str | os.PathLike) -> tuple[ACTChunkActor, dict[str, An
     """The actor, env settings and a label of a PAC-ACT zip or a LeRobot checkpoint (c = its n_action_steps)."""
     path = Path(model)
     if path.suffix == ".zip":
-        from .evaluation.runners import SB3Runner
-
         if not path.is_file():
             raise FileNotFoundError(f"no PAC-ACT model at {path}")
-        runner = SB3Runner(path)
-        return runner.model.policy.actor, runner.env_kwargs(), str(path)
+        policy = PACPPO.load(path, device="cpu").policy
+        return policy.actor, model_env_kwargs(policy), str(path)
     folder = resolve_checkpoint(path)
     actor, policy, _, _ = build_actor(folder, _n_action_steps(folder))
     return actor, checkpoint_env_kwargs(policy.config.input_features, folder), str(folder)

@@ -180,6 +180,13 @@ def checkpoint_env_kwargs(input_features: Mapping[str, PolicyFeature], folder: s
     return kwargs
 
 
+def model_env_kwargs(policy) -> dict:
+    """Env constructor arguments for a PAC-ACT policy (:class:`~pacact_sb3.ACTActorCriticPolicy`): those of its
+    ACT's features plus, for a vision policy, the rendering it was post-trained with (``policy.rendering``)."""
+    kwargs = env_kwargs_from_features(policy.lerobot_config.input_features)
+    return {**kwargs, **policy.rendering} if kwargs["cameras"] else kwargs
+
+
 def check_rendering(checkpoint: str | os.PathLike, env_kwargs: Mapping[str, Any]) -> None:
     """Refuse to post-train a vision policy on frames rendered unlike those it was pretrained on.
 

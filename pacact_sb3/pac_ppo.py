@@ -54,8 +54,8 @@ from stable_baselines3.common.utils import explained_variance
 from torch.nn import functional as F
 
 from .buffers import ChunkRolloutBuffer
-from .evaluation.metrics import force_safety_stats
 from .lerobot_bridge import checkpoint_digest
+from .metrics import force_safety_stats
 from .networks import build_actor, frozen
 from .policies import ACTActorCriticPolicy
 

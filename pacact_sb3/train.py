@@ -26,14 +26,15 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pacact_envs  # noqa: F401  (registers the env ids)
 import yaml
 from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback
 from stable_baselines3.common.env_util import make_vec_env
 
-from .evaluation.metrics import force_safety_stats, task_metrics
 from .evaluation.rollout import evaluate
 from .evaluation.runners import SB3Runner
 from .lerobot_bridge import check_rendering, resolve_checkpoint
+from .metrics import force_safety_stats, task_metrics
 from .pac_ppo import PACPPO
 from .zoo import build_run
 

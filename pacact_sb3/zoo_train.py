@@ -13,7 +13,7 @@ rl-zoo3 has no plugin mechanism for an algorithm (its ``--algo`` choices are fix
 Every other flag is rl-zoo3's (``-params``, ``--eval-freq``, ``--save-freq``, ``-optimize``, ``-i``, ...).
 ``--pretrained CKPT`` is ours: it is removed from the command line and written into the section's
 ``policy_kwargs`` as ``pretrained_path`` (absolute), so the saved ``config.yml`` records it. Without it the
-YAML's ``policy_kwargs`` must name ``pretrained_path`` itself. Importing :mod:`pacact_sb3` registers the env
+YAML's ``policy_kwargs`` must name ``pretrained_path`` itself. Importing :mod:`pacact_envs` here registers the env
 ids, so ``--gym-packages`` is not needed.
 """
 
@@ -27,12 +27,11 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 import optuna
+import pacact_envs  # noqa: F401  (registers the env ids)
 
-import pacact_sb3  # noqa: F401  (registers the env ids)
-
+from .configs import packaged_config, resolve_config
 from .lerobot_bridge import check_rendering, resolve_checkpoint
 from .pac_ppo import PACPPO
-from .zoo import packaged_config, resolve_config
 
 ALGO = "pac_ppo"
 SCRIPTS = ("train", "enjoy", "record_video")

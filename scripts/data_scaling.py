@@ -13,9 +13,9 @@ import argparse
 import json
 from pathlib import Path
 
+import pacact_envs  # noqa: F401  (registers the env ids)
 from pacact_envs.recording import record_dataset
 
-import pacact_sb3  # noqa: F401  (registers the envs)
 from pacact_sb3.evaluation.rollout import evaluate
 from pacact_sb3.evaluation.runners import LeRobotACTRunner
 from pacact_sb3.pretrain import get_preset, pretrain

@@ -4,12 +4,12 @@ import json
 from dataclasses import replace
 
 import numpy as np
+import pacact_envs  # noqa: F401  (registers the env ids)
 import pytest
 import torch
 from lerobot.policies.act.modeling_act import ACTPolicy
 from tiny_act import STATE_ONLY, make_tiny_checkpoint, tiny_zoo_yaml
 
-import pacact_sb3  # noqa: F401
 from pacact_sb3.cli import main
 from pacact_sb3.demo import DemoConfig, final_window, run_demo
 from pacact_sb3.pretrain import get_preset

@@ -5,14 +5,15 @@ paper's defaults)."""
 import inspect
 
 import numpy as np
+import pacact_envs  # noqa: F401  (registers the env ids)
 import pytest
 import torch
 import yaml
+from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.distributions import DiagGaussianDistribution
 from stable_baselines3.common.env_util import make_vec_env
 from tiny_act import STATE_ONLY
 
-import pacact_sb3  # noqa: F401
 from pacact_sb3 import PACPPO, ACTActorCriticPolicy, ChunkStepWrapper
 from pacact_sb3.demo import ZOO_CPU
 from pacact_sb3.distributions import ChunkCorrelatedGaussian
@@ -208,7 +209,7 @@ def test_log_std_schedule_is_set_per_rollout_and_not_learned(state_ckpt, tmp_pat
     starts, the samples drawn with it, and train() leaves it where the schedule put it."""
     seen = []
 
-    class AtRolloutStart(pacact_sb3.pac_ppo.BaseCallback):
+    class AtRolloutStart(BaseCallback):
         def _on_rollout_start(self):
             seen.append(self.model.policy.log_std.detach().clone())
 

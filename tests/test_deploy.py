@@ -4,13 +4,13 @@ import json
 
 import gymnasium as gym
 import numpy as np
+import pacact_envs  # noqa: F401  (registers the env ids)
 import pytest
 import torch
 from stable_baselines3.common.env_util import make_vec_env
 from tiny_act import make_tiny_checkpoint
 from torchvision.ops.misc import FrozenBatchNorm2d
 
-import pacact_sb3  # noqa: F401
 from pacact_sb3 import PACPPO, ChunkStepWrapper
 from pacact_sb3.cli import main
 from pacact_sb3.deploy import DeployedActor, OnnxRunner, export_onnx

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from pacact_sb3.evaluation.metrics import EpisodeRecord, force_safety_stats, latency_stats, task_metrics
+from pacact_sb3.metrics import EpisodeRecord, force_safety_stats, latency_stats, task_metrics
 
 
 def test_force_safety_stats_hand_computed():

@@ -14,11 +14,11 @@ from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
+import pacact_envs  # noqa: F401  (registers the env ids)
 import pytest
 import torch
 from lerobot.policies.act.modeling_act import ACTPolicy
 
-import pacact_sb3  # noqa: F401  (registers the envs)
 from pacact_sb3 import PACPPO
 from pacact_sb3.cli import main
 from pacact_sb3.lerobot_bridge import (

@@ -6,7 +6,7 @@ Offline and fast: images are rendered only where they matter, at small sizes.
 from __future__ import annotations
 
 # isort: off
-import pacact_sb3  # noqa: F401  (registers the ids)
+import pacact_envs  # noqa: F401  (registers the env ids)
 
 # isort: on
 import re

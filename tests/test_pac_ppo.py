@@ -6,6 +6,7 @@ import zipfile
 
 import gymnasium as gym
 import numpy as np
+import pacact_envs  # noqa: F401  (registers the env ids)
 import pytest
 import torch
 from stable_baselines3 import PPO
@@ -13,7 +14,6 @@ from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.logger import configure
 from tiny_act import STATE_ONLY, make_tiny_checkpoint
 
-import pacact_sb3  # noqa: F401
 from pacact_sb3 import PACPPO, ChunkStepWrapper
 from pacact_sb3.lerobot_bridge import load_act_checkpoint, observation_to_batch
 from pacact_sb3.pac_ppo import kl_k3

@@ -2,13 +2,13 @@
 
 import gymnasium as gym
 import numpy as np
+import pacact_envs  # noqa: F401  (registers the env ids)
 import pytest
 import torch
 from lerobot.policies.act.modeling_act import ACTPolicy
 from stable_baselines3.common.vec_env import DummyVecEnv, VecTransposeImage
 from tiny_act import make_tiny_checkpoint, synthetic_stats, tiny_act_config
 
-import pacact_sb3  # noqa: F401
 from pacact_sb3 import ACTActorCriticPolicy, ChunkStepWrapper
 from pacact_sb3.lerobot_bridge import load_act_checkpoint, observation_to_batch
 from pacact_sb3.networks import encode_observation

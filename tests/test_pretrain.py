@@ -12,6 +12,7 @@ os.environ["HF_HUB_OFFLINE"] = "1"  # before huggingface_hub is imported: any do
 
 import gymnasium as gym
 import numpy as np
+import pacact_envs  # noqa: F401  (registers the env ids)
 import pytest
 import torch
 from lerobot.datasets.lerobot_dataset import LeRobotDatasetMetadata
@@ -20,7 +21,6 @@ from lerobot.policies.factory import make_pre_post_processors
 from pacact_envs.recording import record_dataset
 from safetensors.torch import load_file
 
-import pacact_sb3  # noqa: F401  (registers the env ids)
 from pacact_sb3.lerobot_bridge import (
     env_kwargs_from_features,
     load_act_checkpoint,

@@ -6,12 +6,12 @@ import os
 
 os.environ["HF_HUB_OFFLINE"] = "1"
 
+import pacact_envs  # noqa: F401  (registers the env ids)
 import pytest
 import torch
 from pacact_envs.recording import RENDERING_FILE, record_dataset
 from tiny_act import tiny_zoo_yaml
 
-import pacact_sb3  # noqa: F401
 from pacact_sb3.evaluation.runners import LeRobotACTRunner
 from pacact_sb3.lerobot_bridge import rendering_settings
 from pacact_sb3.pretrain import pretrain

@@ -8,11 +8,11 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import optuna
+import pacact_envs  # noqa: F401  (registers the env ids)
 import pytest
 import torch
 from tiny_act import STATE_ONLY, make_tiny_checkpoint, tiny_zoo_yaml
 
-import pacact_sb3  # noqa: F401
 from pacact_sb3 import PACPPO, ChunkStepWrapper
 from pacact_sb3.zoo_train import ALGO, main, register, sample_pac_ppo_params
 

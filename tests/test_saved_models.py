@@ -12,6 +12,7 @@ from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
+import pacact_envs  # noqa: F401  (registers the env ids)
 import pytest
 import stable_baselines3.common.base_class as sb3_base
 import torch
@@ -19,7 +20,6 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.env_util import make_vec_env
 from tiny_act import STATE_ONLY, make_tiny_checkpoint
 
-import pacact_sb3  # noqa: F401
 from pacact_sb3 import PACPPO, ChunkStepWrapper
 from pacact_sb3.cli import main
 from pacact_sb3.pretrain import pretrain

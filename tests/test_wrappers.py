@@ -2,12 +2,12 @@
 
 import gymnasium as gym
 import numpy as np
+import pacact_envs  # noqa: F401  (registers the env ids)
 import pytest
 import torch
 from gymnasium import spaces
 from tiny_act import STATE_ONLY, make_tiny_checkpoint
 
-import pacact_sb3  # noqa: F401  (registers the env ids)
 from pacact_sb3 import ChunkStepWrapper
 
 # One thread: on a shared 2-core machine, 2 OpenMP threads competing with other jobs ran ~30x slower.

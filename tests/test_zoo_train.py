@@ -3,11 +3,11 @@
 from pathlib import Path
 
 import numpy as np
+import pacact_envs  # noqa: F401  (registers the env ids)
 import pytest
 import torch
 from lerobot.policies.act.modeling_act import ACTPolicy
 
-import pacact_sb3  # noqa: F401
 from pacact_sb3 import PACPPO, ChunkStepWrapper
 from pacact_sb3.cli import main
 from pacact_sb3.train import latest_checkpoint, train

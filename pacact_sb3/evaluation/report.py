@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .metrics import FORCE_PROTOCOL_STEPS, SAFETY_FORCE
+from ..metrics import FORCE_PROTOCOL_STEPS, SAFETY_FORCE
 from .rollout import EvaluationResult
 
 

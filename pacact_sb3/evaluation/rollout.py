@@ -17,7 +17,7 @@ import gymnasium as gym
 import numpy as np
 from tqdm import tqdm
 
-from .metrics import EpisodeRecord, force_safety_stats, latency_stats, task_metrics
+from ..metrics import EpisodeRecord, force_safety_stats, latency_stats, task_metrics
 
 EVAL_MAX_STEPS = 600  # paper: Metal Touch's evaluation limit 600 steps (60 s), early termination on success
 

@@ -8,15 +8,17 @@ import gymnasium as gym
 import numpy as np
 import torch
 
+from ..deploy import OnnxRunner
 from ..lerobot_bridge import (
     act_read_features,
     check_features_fit_env,
     checkpoint_env_kwargs,
-    env_kwargs_from_features,
     load_act_checkpoint,
+    model_env_kwargs,
     observation_to_batch,
     resolve_checkpoint,
 )
+from ..pac_ppo import PACPPO
 
 
 class LeRobotACTRunner:
@@ -66,8 +68,6 @@ class SB3Runner:
 
     def __init__(self, model, name: str | None = None, device: str = "cpu") -> None:
         if isinstance(model, str | Path):
-            from ..pac_ppo import PACPPO
-
             name = name or Path(model).stem
             model = PACPPO.load(model, device=device)
         self.model = model
@@ -76,8 +76,7 @@ class SB3Runner:
         self._queue: list[np.ndarray] = []
 
     def env_kwargs(self) -> dict:
-        kwargs = env_kwargs_from_features(self.model.policy.lerobot_config.input_features)
-        return {**kwargs, **self.model.policy.rendering} if kwargs["cameras"] else kwargs
+        return model_env_kwargs(self.model.policy)
 
     def features(self) -> tuple[dict, dict]:
         """``(inputs ACT reads, outputs)`` of the policy's ACT, LeRobot ``PolicyFeature`` s by key."""
@@ -112,7 +111,5 @@ def load_runner(path: str | Path, device: str = "cpu", name: str | None = None) 
     if path.suffix == ".zip":
         return SB3Runner(path, name=name, device=device)
     if path.suffix == ".onnx":
-        from ..deploy import OnnxRunner
-
         return OnnxRunner(path, name=name)
     raise ValueError(f"{path} is neither a LeRobot checkpoint folder (config.json), a PAC-ACT .zip nor an .onnx actor")
