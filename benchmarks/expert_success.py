@@ -8,10 +8,8 @@ from __future__ import annotations
 import argparse
 
 import numpy as np
-from pacact_envs import EVAL_EPISODE_STEPS, METAL_TOUCH_IDS
+from pacact_envs import METAL_TOUCH, METAL_TOUCH_IDS
 from pacact_envs.metal_touch import FORCE_RANGE, MetalTouchEnv, MetalTouchExpert
-
-import pacact_sb3  # noqa: F401  (registers the ids)
 
 
 def main() -> None:
@@ -29,7 +27,7 @@ def main() -> None:
             obs, _ = env.reset(seed=episode)
             expert.reset()
             peak = 0.0
-            for step in range(1, EVAL_EPISODE_STEPS + 1):  # noqa: B007  (step is read after the loop)
+            for step in range(1, METAL_TOUCH.eval_max_steps + 1):  # noqa: B007  (step is read after the loop)
                 obs, _, terminated, truncated, info = env.step(expert.act(obs))
                 peak = max(peak, info["f_total"])
                 if terminated or truncated:

@@ -10,8 +10,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from pacact_envs.info import SAFETY_FORCE
 
-SAFETY_FORCE = 60.0  # N: Metal Touch's safety threshold
 WARNING_FORCE = 30.0  # N: the paper also reports the share of readings above 30 N
 FORCE_PROTOCOL_STEPS = 300  # paper: force-safety statistics over 300 steps per episode
 

@@ -20,55 +20,17 @@ import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
-# The package sets MUJOCO_GL before MuJoCo loads.
-from . import EVAL_EPISODE_STEPS, METAL_TOUCH_IDS, SQUARE_ASSEMBLY_ID, SQUARE_EPISODE_STEPS
-from .metal_touch.scene import CAMERA_NAMES, JOINT_NAMES, REGION_NAMES
-from .square_assembly.env import CAMERA_NAMES as SQUARE_CAMERA_NAMES
+from .info import ENV_FAMILIES
 
-FPS = 10  # the env's control rate (Hz)
 # How the recorded frames were rendered (``{"visual_meshes": bool}``), in the dataset's meta/ and, copied by
 # pretraining, in the checkpoint: a policy is post-trained and evaluated on frames rendered the same way.
 RENDERING_FILE = "pacact_rendering.json"
-ROBOT_TYPE = "ur5e"
-FORCE_NAMES = ("fx", "fy", "fz", "tx", "ty", "tz")
 # LeRobot's default codec, SVT-AV1, kills the process with SIGFPE on frames smaller than ~25 px: below this
 # side, videos are H.264 (libx264) in yuv444p, which also takes odd sizes.
 MIN_AV1_IMAGE_SIZE = 32
-
-# --- SquareAssembly-v0 hook: its rate and robot; its features come from the env's spaces ------------------------
-SQUARE_FPS = 20
-SQUARE_ROBOT_TYPE = "panda"
-
-
-def env_features(env) -> dict[str, dict[str, Any]]:
-    """LeRobot feature spec read off an env's observation and action spaces (plus ``observation.force``).
-
-    Images become videos; other keys float32 vectors, named by the env's ``feature_names`` where it has them.
-
-    :param env: a (possibly wrapped) env with a Dict observation space of LeRobot keys and a Box action space.
-    """
-    names = getattr(env.unwrapped, "feature_names", {})
-    features: dict[str, dict[str, Any]] = {}
-    for key, space in env.observation_space.spaces.items():
-        if key.startswith("observation.images."):
-            features[key] = {"dtype": "video", "shape": tuple(space.shape), "names": ["height", "width", "channels"]}
-        else:
-            features[key] = {"dtype": "float32", "shape": tuple(space.shape), "names": _names(names, key, space)}
-    features["observation.force"] = {"dtype": "float32", "shape": (6,), "names": list(FORCE_NAMES)}
-    features["action"] = {
-        "dtype": "float32",
-        "shape": tuple(env.action_space.shape),
-        "names": _names(names, "action", env.action_space),
-    }
-    return features
-
-
-def _names(names: dict, key: str, space) -> list[str]:
-    return list(names[key]) if key in names else [f"{key.rsplit('.', 1)[-1]}_{i}" for i in range(space.shape[0])]
 
 
 @dataclass
@@ -99,33 +61,6 @@ class RecordingSummary:
                 f"  elapsed:  {self.elapsed_s:.1f} s",
             ]
         )
-
-
-def dataset_features(
-    cameras: tuple[str, ...], image_size: int, environment_state: bool, progress_state: bool = False
-) -> dict[str, dict[str, Any]]:
-    """LeRobot feature spec of a Metal Touch recording (user features only; LeRobot adds the indices).
-
-    :param cameras: recorded cameras, stored as videos.
-    :param image_size: square image side in pixels.
-    :param environment_state: include ``observation.environment_state`` (the part's position).
-    :param progress_state: append the regions' touched flags to it (``MetalTouchEnv(progress_state=True)``).
-    """
-    features: dict[str, dict[str, Any]] = {
-        "observation.state": {"dtype": "float32", "shape": (6,), "names": list(JOINT_NAMES)},
-    }
-    for cam in cameras:
-        features[f"observation.images.{cam}"] = {
-            "dtype": "video",
-            "shape": (image_size, image_size, 3),
-            "names": ["height", "width", "channels"],
-        }
-    if environment_state:
-        names = ["x", "y", "z"] + [f"touched_{region}" for region in REGION_NAMES] * progress_state
-        features["observation.environment_state"] = {"dtype": "float32", "shape": (len(names),), "names": names}
-    features["observation.force"] = {"dtype": "float32", "shape": (6,), "names": list(FORCE_NAMES)}
-    features["action"] = {"dtype": "float32", "shape": (6,), "names": list(JOINT_NAMES)}
-    return features
 
 
 def _video_encoder(image_size: int):
@@ -211,23 +146,18 @@ def record_dataset(
     :raises FileExistsError: if ``root`` exists and ``overwrite`` is False.
     :raises RuntimeError: if the expert fails too often to reach ``episodes`` successes.
     """
-    square = env_id == SQUARE_ASSEMBLY_ID  # SquareAssembly-v0 hook
-    if env_id not in METAL_TOUCH_IDS and not square:
-        known = sorted([*METAL_TOUCH_IDS, SQUARE_ASSEMBLY_ID])
-        raise ValueError(f"unknown env id {env_id!r}; record_dataset knows {known}")
+    if env_id not in ENV_FAMILIES:
+        raise ValueError(f"unknown env id {env_id!r}; record_dataset knows {sorted(ENV_FAMILIES)}")
+    family = ENV_FAMILIES[env_id]
     if max_steps is None:
-        max_steps = SQUARE_EPISODE_STEPS if square else EVAL_EPISODE_STEPS
+        max_steps = family.eval_max_steps
     if isinstance(episodes, bool) or not isinstance(episodes, int | np.integer) or episodes < 1:
         raise ValueError(f"episodes must be an integer >= 1, got {episodes!r}")
     if isinstance(max_steps, bool) or not isinstance(max_steps, int | np.integer) or max_steps < 1:
         raise ValueError(f"max_steps must be an integer >= 1, got {max_steps!r}")
-    known_cameras = SQUARE_CAMERA_NAMES if square else CAMERA_NAMES
-    cameras = known_cameras if cameras is None else tuple(cameras)
-    unknown = [c for c in cameras if c not in known_cameras]
-    if unknown:
-        raise ValueError(f"unknown camera(s) {unknown}; {env_id} has {list(known_cameras)}")
-    if progress_state and (square or not environment_state):
-        raise ValueError("progress_state needs a Metal Touch env and environment_state=True")
+    if progress_state and not (family.progress_state and environment_state):
+        having = " or ".join(sorted({f.name for f in ENV_FAMILIES.values() if f.progress_state}))
+        raise ValueError(f"progress_state needs a {having} env and environment_state=True")
     root = Path(root).expanduser().absolute()
     repo_id = repo_id or f"local/{env_id}"
     _check_root(root, overwrite)
@@ -239,13 +169,8 @@ def record_dataset(
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
     from tqdm.auto import tqdm
 
-    from .metal_touch import MetalTouchExpert
-    from .square_assembly import SquareAssemblyExpert
-
-    expert_class = SquareAssemblyExpert if square else MetalTouchExpert
-    fps, robot_type = (SQUARE_FPS, SQUARE_ROBOT_TYPE) if square else (FPS, ROBOT_TYPE)
+    expert_class = family.expert_class()
     start = time.perf_counter()
-    features = None if square else dataset_features(cameras, image_size, environment_state, progress_state)
     max_attempts = 2 * int(episodes) + 10
     kept_seeds: list[int] = []
     frames_total = attempts = 0
@@ -259,16 +184,15 @@ def record_dataset(
         env = gym.make(
             env_id,
             max_episode_steps=int(max_steps),
-            cameras=cameras,
             image_size=image_size,
             environment_state=environment_state,
             visual_meshes=visual_meshes,
+            **({} if cameras is None else {"cameras": tuple(cameras)}),  # the env refuses an unknown camera
             **({"progress_state": True} if progress_state else {}),
         )
-        if square:
-            features = env_features(env)
+        features = env.unwrapped.lerobot_features()
         obs_keys = [k for k in features if k.startswith("observation.") and k != "observation.force"]
-        task = env.unwrapped.task_description if square else env.unwrapped.task.description
+        fps = env.metadata["render_fps"]
         root.parent.mkdir(parents=True, exist_ok=True)
         # A fresh sibling folder per run (same filesystem, so the final rename is atomic); LeRobot wants to
         # create the dataset folder itself, hence the dataset lives one level below.
@@ -278,7 +202,7 @@ def record_dataset(
             fps=fps,
             features=features,
             root=staging / "dataset",
-            robot_type=robot_type,
+            robot_type=family.robot_type,
             use_videos=True,
             rgb_encoder=_video_encoder(image_size),
             video_backend="pyav",  # decoding backend of this handle; torchcodec needs a system FFmpeg
@@ -296,7 +220,7 @@ def record_dataset(
                 frames, success = _run_expert_episode(env, expert, episode_seed, obs_keys)
                 if success:
                     for frame in frames:
-                        dataset.add_frame({**frame, "task": task})
+                        dataset.add_frame({**frame, "task": env.unwrapped.task_description})
                     # One encode at a time: save_episode's process pool would fork the whole
                     # interpreter (MuJoCo, EGL, torch) per episode for two tiny videos.
                     dataset.save_episode(parallel_encoding=False)

@@ -6,8 +6,9 @@ import json
 from pathlib import Path
 
 import numpy as np
+from pacact_envs.info import SAFETY_FORCE, env_family
 
-from ..metrics import FORCE_PROTOCOL_STEPS, SAFETY_FORCE
+from ..metrics import FORCE_PROTOCOL_STEPS
 from .rollout import EvaluationResult
 
 
@@ -17,29 +18,19 @@ def _table(header: list[str], rows: list[list[str]]) -> str:
     return "\n".join(lines)
 
 
-def progress_labels(env_id: str) -> tuple[str, str]:
-    """Row labels of success and progress: Metal Touch counts rubber regions, Square Assembly the 4 progress
-    stages behind its ``n_regions_touched`` (grasped, lifted, aligned over the peg, inserted)."""
-    if env_id.startswith("SquareAssembly"):
-        return "Success (nut on the peg)", "Progress stages reached (/4)"
-    return "Success (4 regions)", "Touched regions (/4)"
-
-
 def markdown_tables(results: list[EvaluationResult]) -> str:
     """The paper's before/after, force-safety and inference-efficiency tables, one column per policy."""
     summaries = [r.summary() for r in results]
     names = [s["policy"] for s in summaries]
     env_id = results[0].env_id
-    success_label, progress_label = progress_labels(env_id)
-    # The 60 N threshold is Metal Touch's (paper); Square Assembly applies it as is and the header says so.
-    threshold_note = ", Metal Touch's 60 N safety threshold" if env_id.startswith("SquareAssembly") else ""
+    family = env_family(env_id)
 
     def row(label: str, fmt) -> list[str]:
         return [label] + [fmt(s) for s in summaries]
 
     task = _table(["Metric", *names], [
-        row(success_label, lambda s: f"{s['success_rate']:.1%}"),
-        row(progress_label, lambda s: f"{s['regions_touched']:.2f}"),
+        row(family.success_label, lambda s: f"{s['success_rate']:.1%}"),
+        row(family.progress_label, lambda s: f"{s['regions_touched']:.2f}"),
         row("Completion steps", lambda s: f"{s['completion_steps']:.1f}"),
         row("Episode duration", lambda s: f"{s['episode_duration_s']:.1f}s"),
         row("Force-safe success (max f < 60 N)", lambda s: f"{s['force_safe_success_rate']:.1%}"),
@@ -61,7 +52,7 @@ def markdown_tables(results: list[EvaluationResult]) -> str:
     n = summaries[0]["episodes"]
     return (
         f"## Task completion ({env_id}, {n} deterministic episodes, limit {results[0].max_steps} steps)\n\n"
-        f"{task}\n\n## Force safety ({n} episodes, first {FORCE_PROTOCOL_STEPS} steps each{threshold_note})\n\n"
+        f"{task}\n\n## Force safety ({n} episodes, first {FORCE_PROTOCOL_STEPS} steps each{family.force_note})\n\n"
         f"{force}\n\n"
         f"## Online inference (per decision)\n\n{latency}\n"
     )

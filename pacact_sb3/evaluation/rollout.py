@@ -15,21 +15,25 @@ from typing import Protocol
 
 import gymnasium as gym
 import numpy as np
+from pacact_envs import check_env_id
+from pacact_envs.info import ENV_FAMILIES
 from tqdm import tqdm
 
+from ..lerobot_bridge import ACTION, OBS_STATE
 from ..metrics import EpisodeRecord, force_safety_stats, latency_stats, task_metrics
-
-EVAL_MAX_STEPS = 600  # paper: Metal Touch's evaluation limit 600 steps (60 s), early termination on success
 
 
 def default_max_steps(env_id: str) -> int:
-    """Evaluation limit of ``env_id``: Metal Touch's 600 (longer than its 512-step training episodes), else the
-    env's registered ``max_episode_steps`` (SquareAssembly-v0: 500, robomimic's horizon)."""
-    from pacact_envs import METAL_TOUCH_IDS
+    """Evaluation limit of ``env_id``: its env family's (Metal Touch: the paper's 600, longer than its 512-step
+    training episodes; SquareAssembly-v0: 500, robomimic's horizon), else the registered ``max_episode_steps``.
 
-    if env_id in METAL_TOUCH_IDS:
-        return EVAL_MAX_STEPS
-    return gym.spec(env_id).max_episode_steps or EVAL_MAX_STEPS
+    :raises ValueError: for an env with neither.
+    """
+    if env_id in ENV_FAMILIES:
+        return ENV_FAMILIES[env_id].eval_max_steps
+    if gym.spec(env_id).max_episode_steps is None:
+        raise ValueError(f"{env_id} has no registered max_episode_steps: give the evaluation limit (max_steps)")
+    return gym.spec(env_id).max_episode_steps
 
 
 class PolicyRunner(Protocol):
@@ -113,8 +117,6 @@ def evaluate(
     :param max_steps: step limit of an episode (default: :func:`default_max_steps`).
     :param video_dir: where to write MP4s of the first ``video_episodes`` episodes (front camera).
     """
-    from pacact_envs import check_env_id
-
     check_env_id(env_id)
     if episodes < 1 or not seeds:
         raise ValueError(f"evaluation needs episodes >= 1 and at least one seed, got {episodes} and {seeds}")
@@ -155,8 +157,6 @@ def evaluate(
 def _another_env(runner: PolicyRunner, env_id: str) -> str | None:
     """The message for a policy trained on another env (its action or state size is not ``env_id``'s), else
     None. Compared on ``env_id`` made without cameras, since the policy's cameras may not exist there."""
-    from ..lerobot_bridge import ACTION, OBS_STATE
-
     inputs, outputs = runner.features()
     try:
         probe = gym.make(env_id, cameras=())

@@ -16,14 +16,14 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
-from ..info import step_info
+from ..info import SAFETY_FORCE, env_features, step_info
 from ..rendering import make_renderer
 from .scene import CAMERA_NAMES, JOINT_NAMES, JOINT_RANGE, REGION_NAMES, SceneGeometry, build_spec, region_geom_ids
 from .tasks import get_task
 
 # Joint configuration with the probe pointing down, 6 cm above the ring at the nominal part centre (found with mink).
 HOME_QPOS = np.array([-0.30236, -1.56885, 2.14481, -2.14676, -1.5708, -1.87316])
-FORCE_RANGE = (0.5, 60.0)  # N: the paper's safety band; above the upper bound is a force-safety event
+FORCE_RANGE = (0.5, SAFETY_FORCE)  # N: the paper's safety band; above the upper bound is a force-safety event
 _INSTABILITY_WARNINGS = (
     mujoco.mjtWarning.mjWARN_BADQPOS,
     mujoco.mjtWarning.mjWARN_BADQVEL,
@@ -153,6 +153,9 @@ class MetalTouchEnv(gym.Env):
             obs_spaces["observation.environment_state"] = spaces.Box(-1.0, 1.0, shape=(size,), dtype=np.float32)
         self.observation_space = spaces.Dict(obs_spaces)
         self.action_space = spaces.Box(*JOINT_RANGE, shape=(6,), dtype=np.float32)
+        env_state_names = ["x", "y", "z"] + [f"touched_{region}" for region in REGION_NAMES] * self.progress_state
+        self.feature_names = {"observation.state": JOINT_NAMES, "observation.environment_state": env_state_names,
+                              "action": JOINT_NAMES}  # LeRobot feature names
         self._images = {cam: np.zeros((self.image_size, self.image_size, 3), np.uint8) for cam in self.cameras}
 
     # ----------------------------------------------------------------------------------------------- API
@@ -211,6 +214,18 @@ class MetalTouchEnv(gym.Env):
         if self._renderer is not None:
             self._close_renderer()  # explicit close: renderers left to the GC print EGL errors at exit
             self._renderer = None
+
+    @property
+    def task_description(self) -> str:
+        return self.task.description
+
+    def lerobot_features(self) -> dict[str, dict]:
+        """LeRobot feature spec of a recording (:func:`~pacact_envs.info.env_features`), in the order Metal Touch
+        datasets have: state, cameras, environment state, force, action."""
+        features = env_features(self)
+        order = ["observation.state", *(f"observation.images.{cam}" for cam in self.cameras),
+                 "observation.environment_state", "observation.force", "action"]
+        return {key: features[key] for key in order if key in features}
 
     # ------------------------------------------------------------------------------------------- physics
     @property

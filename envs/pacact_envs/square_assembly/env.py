@@ -35,7 +35,7 @@ import numpy as np
 from gymnasium import spaces
 
 from .. import SQUARE_EPISODE_STEPS as EPISODE_STEPS  # default horizon (the registered max_episode_steps)
-from ..info import step_info
+from ..info import env_features, step_info
 from ..rendering import make_renderer
 
 # Env camera name -> robosuite camera name.
@@ -144,7 +144,7 @@ class SquareAssemblyEnv(gym.Env):
         self.render_mode = render_mode
         self.visual_meshes = bool(visual_meshes)
         self.task_description = TASK_DESCRIPTION
-        # LeRobot feature names (recording.env_features reads them).
+        # LeRobot feature names (lerobot_features reads them).
         self.feature_names = {
             "observation.state": STATE_NAMES,
             "observation.environment_state": ENV_STATE_NAMES,
@@ -263,6 +263,10 @@ class SquareAssemblyEnv(gym.Env):
         self._renderers.clear()
         self._renderer_finalizers.clear()
         self._env.close()
+
+    def lerobot_features(self) -> dict[str, dict]:
+        """LeRobot feature spec of a recording (:func:`~pacact_envs.info.env_features`)."""
+        return env_features(self)
 
     # ------------------------------------------------------------------------------------------ state
     @property
