@@ -19,8 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from pacact_sb3.demo import _evaluate_one, _pool, final_window, validation_history
-
-TEST_SEEDS = [22, 32, 42]
+from pacact_sb3.metrics import PAPER_SEEDS
 
 
 def success(result: dict) -> float:
@@ -42,7 +41,7 @@ def main() -> None:
 
     bc_cache = Path(args.bc).with_name(Path(args.bc).name + "_test.json")
     if not bc_cache.exists():
-        result = evaluate(LeRobotACTRunner(args.bc, name="ACT (BC)"), args.env, seeds=TEST_SEEDS,
+        result = evaluate(LeRobotACTRunner(args.bc, name="ACT (BC)"), args.env, seeds=list(PAPER_SEEDS),
                           episodes=args.episodes, progress=False)
         bc_cache.write_text(json.dumps(result.to_dict()))
     bc = success(json.loads(bc_cache.read_text()))
@@ -58,7 +57,7 @@ def main() -> None:
                     jobs[(folder.name, run)] = json.loads(cache.read_text())
                 elif (run / "final_model.zip").exists():
                     jobs[(folder.name, run)] = pool.submit(_evaluate_one, (str(run / "final_model.zip"), run.name,
-                                                                            args.env, TEST_SEEDS, args.episodes))
+                                                                            args.env, list(PAPER_SEEDS), args.episodes))
         for (setting, run), job in jobs.items():
             result = job if isinstance(job, dict) else job.result()
             (run / "test_final.json").write_text(json.dumps(result))

@@ -14,6 +14,7 @@ import tempfile
 from pathlib import Path
 
 from .demo import DemoConfig
+from .metrics import PAPER_SEEDS, VALIDATION_SEED
 
 # Errors in what the user gave (arguments, files, hyperparameters): exit status 2, like argparse's.
 BAD_INPUT_ERRORS: tuple[type[BaseException], ...] = (ValueError, FileNotFoundError, FileExistsError,
@@ -239,7 +240,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="LeRobot ACT checkpoint folder (or lerobot-train output), PAC-ACT .zip, or exported .onnx")
     ev.add_argument("--compare", nargs="+", default=None, help="several policies, side by side")
     ev.add_argument("--episodes", type=int, default=50, help="episodes per seed")
-    ev.add_argument("--seeds", type=int, nargs="+", default=[22, 32, 42])
+    ev.add_argument("--seeds", type=int, nargs="+", default=list(PAPER_SEEDS))
     ev.add_argument("--max-steps", type=int, default=None,
                     help="evaluation limit (default: Metal Touch 600 as the paper, else the env's horizon: Square 500)")
     ev.add_argument("--videos", type=int, default=0, help="write MP4s of the first N episodes")
@@ -323,7 +324,7 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--validation-freq", type=int, default=defaults.validation_freq,
                       help="chunk steps between validation evaluations (learning curve, best_model.zip)")
     demo.add_argument("--validation-episodes", type=int, default=defaults.validation_episodes,
-                      help="deterministic episodes per validation evaluation (seed 1000)")
+                      help=f"deterministic episodes per validation evaluation (seed {VALIDATION_SEED})")
     demo.set_defaults(func=_demo)
     return parser
 

@@ -33,6 +33,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .configs import packaged_config
+from .metrics import PAPER_SEEDS, VALIDATION_SEED
 
 if TYPE_CHECKING:
     from .pretrain import PretrainPreset
@@ -51,10 +52,10 @@ class DemoConfig:
     pretrain_preset: str | PretrainPreset = "cpu"
     pretrain_steps: int | None = None  # None: the preset's
     pacact_timesteps: int | None = None  # chunk steps per seed; None: the zoo cpu section's n_timesteps
-    pacact_seeds: tuple[int, ...] = (22, 32, 42)  # the paper's training seeds; one process each, at once
+    pacact_seeds: tuple[int, ...] = PAPER_SEEDS  # the paper's training seeds; one process each, at once
     eval_episodes: int = 50  # per evaluation seed
-    eval_seeds: tuple[int, ...] = (22, 32, 42)  # paper's seeds: the same 3 x 50 deterministic episodes for all
-    validation_freq: int = 1000  # chunk steps between validation evaluations (seed 1000, disjoint from eval_seeds)
+    eval_seeds: tuple[int, ...] = PAPER_SEEDS  # paper's seeds: the same 3 x 50 deterministic episodes for all
+    validation_freq: int = 1000  # chunk steps between validation evaluations (VALIDATION_SEED's episodes)
     validation_episodes: int = 50
     checkpoint_freq: int = 2000  # chunk steps between resumable checkpoints (~90 MB each)
     seed: int = 0  # demonstrations and pretraining
@@ -155,7 +156,7 @@ def summarize(env_id: str, bc: dict, finals: dict[int, dict], bests: dict[int, d
 
 def _notes(cfg: DemoConfig, summary: dict, demonstrations: int, preset_name: str, steps: int, total: int,
            zoo_config: Path) -> str:
-    from .train import VALIDATION_SEED
+    from .evaluation.rollout import default_max_steps
 
     final, best = summary["final_success"], summary["best_validated_success"]
     lines = [
@@ -163,7 +164,7 @@ def _notes(cfg: DemoConfig, summary: dict, demonstrations: int, preset_name: str
         f"{cfg.expert_variability}), ACT pretrained with the `{preset_name}` preset ({steps} steps), PAC-ACT with "
         f"`{Path(zoo_config).name}` ({total} chunk steps per seed, seeds {list(cfg.pacact_seeds)}); every policy "
         f"evaluated on the same {summary['episodes']} deterministic test episodes (reset seeds seed·10⁴ + "
-        f"0..{cfg.eval_episodes - 1} for seeds {list(cfg.eval_seeds)}), limit 600 steps.",
+        f"0..{cfg.eval_episodes - 1} for seeds {list(cfg.eval_seeds)}), limit {default_max_steps(cfg.env_id)} steps.",
         "",
         f"**Final models** (what `pacact train` leaves as `final_model.zip`): test success "
         f"{summary['final_success_mean']:.1%} ± {summary['final_success_std']:.1%} over the training seeds "

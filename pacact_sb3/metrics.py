@@ -14,6 +14,8 @@ from pacact_envs.info import SAFETY_FORCE
 
 WARNING_FORCE = 30.0  # N: the paper also reports the share of readings above 30 N
 FORCE_PROTOCOL_STEPS = 300  # paper: force-safety statistics over 300 steps per episode
+PAPER_SEEDS = (22, 32, 42)  # paper: training runs and test evaluations repeat with these three seeds
+VALIDATION_SEED = 1000  # validation episodes (reset seeds 1000·10⁴ + i) during training: never a test episode
 
 
 @dataclass

@@ -34,12 +34,11 @@ from stable_baselines3.common.env_util import make_vec_env
 from .evaluation.rollout import evaluate
 from .evaluation.runners import SB3Runner
 from .lerobot_bridge import check_rendering, resolve_checkpoint
-from .metrics import force_safety_stats, task_metrics
+from .metrics import VALIDATION_SEED, force_safety_stats, task_metrics
 from .pac_ppo import PACPPO
 from .zoo import build_run
 
 ALGOS = {"pac_ppo": PACPPO}
-VALIDATION_SEED = 1000  # ForceEvalCallback's episodes (reset seeds 1000·10⁴ + i): disjoint from the paper's 22/32/42
 
 
 class ForceEvalCallback(BaseCallback):
