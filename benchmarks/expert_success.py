@@ -8,7 +8,9 @@ from __future__ import annotations
 import argparse
 
 import numpy as np
+from gymnasium.wrappers import TimeLimit
 from pacact_envs import METAL_TOUCH, METAL_TOUCH_IDS
+from pacact_envs.episodes import run_episode
 from pacact_envs.metal_touch import FORCE_RANGE, MetalTouchEnv, MetalTouchExpert
 
 
@@ -19,22 +21,19 @@ def main() -> None:
     args = parser.parse_args()
     print("| task | success | peak f_total in band | peak f_total min / median / max (N) | mean steps |")
     print("|---|---:|---:|---|---:|")
+    forces: list[float] = []  # f_total at each step of the episode running
     for env_id, task in METAL_TOUCH_IDS.items():
         env = MetalTouchEnv(task=task, cameras=())
         expert = MetalTouchExpert(env, variability=args.variability, seed=0)
+        limited = TimeLimit(env, METAL_TOUCH.eval_max_steps)
         success, peaks, steps = [], [], []
         for episode in range(args.episodes):
-            obs, _ = env.reset(seed=episode)
-            expert.reset()
-            peak = 0.0
-            for step in range(1, METAL_TOUCH.eval_max_steps + 1):  # noqa: B007  (step is read after the loop)
-                obs, _, terminated, truncated, info = env.step(expert.act(obs))
-                peak = max(peak, info["f_total"])
-                if terminated or truncated:
-                    break
+            forces.clear()
+            info, length = run_episode(limited, expert.reset, expert.act, episode,
+                                       after_step=lambda info: forces.append(info["f_total"]))
             success.append(info["is_success"])
-            peaks.append(peak)
-            steps.append(step)
+            peaks.append(max(forces))
+            steps.append(length)
         peaks = np.array(peaks)
         in_band = np.mean((peaks >= FORCE_RANGE[0]) & (peaks <= FORCE_RANGE[1]))
         print(f"| {env_id} | {np.mean(success):.0%} | {in_band:.0%} | {peaks.min():.1f} / {np.median(peaks):.1f} / "

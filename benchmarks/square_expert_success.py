@@ -11,6 +11,8 @@ import argparse
 import time
 
 import numpy as np
+from gymnasium.wrappers import TimeLimit
+from pacact_envs.episodes import run_episode
 from pacact_envs.square_assembly import SquareAssemblyEnv, SquareAssemblyExpert
 from pacact_envs.square_assembly.env import EPISODE_STEPS
 
@@ -26,22 +28,19 @@ def main() -> None:
     args = parser.parse_args()
 
     env = SquareAssemblyEnv(cameras=tuple(args.cameras), image_size=args.image_size)
+    limited = TimeLimit(env, args.max_steps)
     success, steps, peaks, failed = [], [], [], []
+    forces: list[float] = []  # f_total at each step of the episode running
     start = time.perf_counter()
     for episode in range(args.episodes):
         seed = args.seed + episode
         expert = SquareAssemblyExpert(env, variability=args.variability, seed=seed)
-        obs, _ = env.reset(seed=seed)
-        expert.reset()
-        peak = 0.0
-        for step in range(1, args.max_steps + 1):  # noqa: B007  (step is read after the loop)
-            obs, _, terminated, truncated, info = env.step(expert.act(obs))
-            peak = max(peak, info["f_total"])
-            if terminated or truncated:
-                break
+        forces.clear()
+        info, length = run_episode(limited, expert.reset, expert.act, seed,
+                                   after_step=lambda info: forces.append(info["f_total"]))
         success.append(info["is_success"])
-        steps.append(step)
-        peaks.append(peak)
+        steps.append(length)
+        peaks.append(max(forces))
         if not info["is_success"]:
             failed.append((seed, expert.phase, info["n_regions_touched"]))
     elapsed = time.perf_counter() - start

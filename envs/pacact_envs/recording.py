@@ -23,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .episodes import run_episode
 from .info import ENV_FAMILIES
 
 # How the recorded frames were rendered (``{"visual_meshes": bool}``), in the dataset's meta/ and, copied by
@@ -74,18 +75,17 @@ def _video_encoder(image_size: int):
 
 def _run_expert_episode(env, expert, seed: int, keys: list[str]) -> tuple[list[dict[str, np.ndarray]], bool]:
     """Run one expert episode; return its frames (observation, force, action at each step) and success."""
-    obs, info = env.reset(seed=seed)
-    expert.reset()
     frames: list[dict[str, np.ndarray]] = []
-    while True:
-        action = np.asarray(expert.act(obs), dtype=np.float32)
+
+    def keep(obs: dict[str, np.ndarray], info: dict, action: np.ndarray) -> None:
         frame = {k: np.array(obs[k]) for k in keys}  # copies: an env may reuse its image buffers
         frame["observation.force"] = np.asarray(info["force_torque"], dtype=np.float32)
         frame["action"] = action
         frames.append(frame)
-        obs, _, terminated, truncated, info = env.step(action)
-        if terminated or truncated:
-            return frames, bool(info.get("is_success", False))
+
+    info, _ = run_episode(env, expert.reset, lambda obs: np.asarray(expert.act(obs), dtype=np.float32), seed,
+                          before_step=keep)
+    return frames, bool(info.get("is_success", False))
 
 
 def _check_root(root: Path, overwrite: bool) -> None:

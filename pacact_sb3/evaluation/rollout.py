@@ -16,6 +16,7 @@ from typing import Protocol
 import gymnasium as gym
 import numpy as np
 from pacact_envs import check_env_id
+from pacact_envs.episodes import run_episode
 from pacact_envs.info import ENV_FAMILIES
 from tqdm import tqdm
 
@@ -175,21 +176,22 @@ def _another_env(runner: PolicyRunner, env_id: str) -> str | None:
 
 
 def _run_episode(env: gym.Env, runner: PolicyRunner, seed: int, frames: list | None):
-    obs, info = env.reset(seed=seed)
-    runner.reset()
     forces, seconds = [], []
-    steps, terminated, truncated = 0, False, False
-    while not (terminated or truncated):
+
+    def act(obs: dict[str, np.ndarray]) -> np.ndarray:
         start = time.perf_counter()
         action, decided = runner.act(obs)
         if decided:
             seconds.append(time.perf_counter() - start)
-        obs, _, terminated, truncated, info = env.step(action)
+        return action
+
+    def keep(info: dict) -> None:
         forces.append(info["f_total"])
-        steps += 1
         if frames is not None:
             frames.append(env.render())
-    record = EpisodeRecord(
+
+    info, steps = run_episode(env, runner.reset, act, seed, after_step=keep)
+    episode = EpisodeRecord(
         seed=seed,
         success=bool(info["is_success"]),
         steps=steps,
@@ -197,7 +199,7 @@ def _run_episode(env: gym.Env, runner: PolicyRunner, seed: int, frames: list | N
         forces=np.asarray(forces, dtype=np.float32),
         control_dt=env.unwrapped.control_dt,
     )
-    return record, seconds
+    return episode, seconds
 
 
 def write_video(frames: list[np.ndarray], path: Path, fps: int) -> Path:

@@ -17,6 +17,7 @@ import numpy as np
 from gymnasium import spaces
 
 from ..info import SAFETY_FORCE, env_features, step_info
+from ..physics import clear_instability, contact_wrench, was_unstable
 from ..rendering import make_renderer
 from .scene import CAMERA_NAMES, JOINT_NAMES, JOINT_RANGE, REGION_NAMES, SceneGeometry, build_spec, region_geom_ids
 from .tasks import get_task
@@ -24,16 +25,6 @@ from .tasks import get_task
 # Joint configuration with the probe pointing down, 6 cm above the ring at the nominal part centre (found with mink).
 HOME_QPOS = np.array([-0.30236, -1.56885, 2.14481, -2.14676, -1.5708, -1.87316])
 FORCE_RANGE = (0.5, SAFETY_FORCE)  # N: the paper's safety band; above the upper bound is a force-safety event
-_INSTABILITY_WARNINGS = (
-    mujoco.mjtWarning.mjWARN_BADQPOS,
-    mujoco.mjtWarning.mjWARN_BADQVEL,
-    mujoco.mjtWarning.mjWARN_BADQACC,
-)
-
-
-def _cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Cross product of two 3-vectors (np.cross costs ~20 us per call, more than the rest of step())."""
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
 
 
 @dataclass
@@ -186,13 +177,10 @@ class MetalTouchEnv(gym.Env):
         # Targets beyond the joint range are clipped; the reward (smoothness) sees the executed, clipped target.
         requested, action = action, np.clip(action, *JOINT_RANGE)
         self.data.ctrl[:] = action
-        # MuJoCo flags bad qpos/qvel/qacc with a warning and auto-resets mjData (which also zeroes the
-        # counters before re-counting): clear them first, so that any count after the step means "unstable".
-        for warning in _INSTABILITY_WARNINGS:
-            self.data.warning[warning].number = 0
+        clear_instability(self.data)
         mujoco.mj_step(self.model, self.data, nstep=self.n_substeps)
         self._steps += 1
-        unstable = any(self.data.warning[warning].number > 0 for warning in _INSTABILITY_WARNINGS)
+        unstable = was_unstable(self.data)
         force_torque = self._read_force_torque()
         f_total = float(np.linalg.norm(force_torque[:3]))  # paper: f_total = sqrt(fx^2 + fy^2 + fz^2)
         new_regions = self._update_touched(f_total)
@@ -239,12 +227,8 @@ class MetalTouchEnv(gym.Env):
     def _read_force_torque(self) -> np.ndarray:
         """Wrist F/T reading of the contact load, in the sensor frame, with the probe's own weight removed."""
         raw = self.data.sensordata[:6]
-        rot = self.data.site_xmat[self._ft_site].reshape(3, 3)
-        weight_in_site = rot.T @ self._probe_weight
-        com_offset = rot.T @ (self.data.xipos[self._probe_body] - self.data.site_xpos[self._ft_site])
-        force = -(raw[:3] + weight_in_site)
-        torque = -(raw[3:] + _cross3(com_offset, weight_in_site))
-        return np.concatenate([force, torque])
+        return contact_wrench(raw[:3], raw[3:], self.data.site_xmat[self._ft_site].reshape(3, 3), self._probe_weight,
+                              self.data.xipos[self._probe_body], self.data.site_xpos[self._ft_site])
 
     def _update_touched(self, f_total: float) -> np.ndarray:
         """Mark regions in contact with the probe (at >= 0.5 N); return the newly touched ones."""

@@ -36,6 +36,7 @@ from gymnasium import spaces
 
 from .. import SQUARE_EPISODE_STEPS as EPISODE_STEPS  # default horizon (the registered max_episode_steps)
 from ..info import env_features, step_info
+from ..physics import clear_instability, contact_wrench, was_unstable
 from ..rendering import make_renderer
 
 # Env camera name -> robosuite camera name.
@@ -53,11 +54,6 @@ LIFT_HEIGHT = 0.05  # m: "lifted" = grasped and the nut centre this far above it
 ALIGN_XY = 0.02  # m: "aligned" = lifted nut centre within this distance of the peg axis ...
 ALIGN_YAW = np.deg2rad(15.0)  # ... and its yaw within this of the peg's (modulo 90 degrees)
 NUT_HALF_THICKNESS = 0.01  # m: the nut's frame is 2 cm thick
-_INSTABILITY_WARNINGS = (
-    mujoco.mjtWarning.mjWARN_BADQPOS,
-    mujoco.mjtWarning.mjWARN_BADQVEL,
-    mujoco.mjtWarning.mjWARN_BADQACC,
-)
 # robosuite's import-time chatter that says nothing about this env (no private macros file, no robosuite_models,
 # no mink whole-body IK for GR1, which controller file it loaded).
 _QUIET_PREFIXES = (
@@ -80,11 +76,6 @@ def _quiet_robosuite() -> None:
 
         keep._pacact_quiet = True  # type: ignore[attr-defined]
         logger.addFilter(keep)
-
-
-def _cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Cross product of two 3-vectors (faster than np.cross for one pair)."""
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
 
 
 def yaw_of(rot: np.ndarray) -> float:
@@ -242,11 +233,10 @@ class SquareAssemblyEnv(gym.Env):
         if not np.all(np.isfinite(action)):
             # Never feed NaN/inf to the controller: end the episode instead, and say why.
             return self._observation(render=False), 0.0, False, True, self._info(unstable=False, invalid=True)
-        for warning in _INSTABILITY_WARNINGS:
-            self.data.warning[warning].number = 0
+        clear_instability(self.data)
         self._rs_obs, reward, _, _ = self._env.step(np.clip(action, -1.0, 1.0))
         self._steps += 1
-        unstable = any(self.data.warning[warning].number > 0 for warning in _INSTABILITY_WARNINGS)
+        unstable = was_unstable(self.data)
         success = self._update_stages()
         info = self._info(unstable=unstable, invalid=False)
         obs = self._observation(render=self.render_observations)
@@ -319,14 +309,10 @@ class SquareAssemblyEnv(gym.Env):
 
         At rest with an empty gripper it reads ~0; a held nut adds its weight (~0.25 N); contacts add theirs.
         """
-        raw_f = self.data.sensordata[self._force_adr : self._force_adr + 3]
-        raw_t = self.data.sensordata[self._torque_adr : self._torque_adr + 3]
-        rot = self.data.site_xmat[self._ft_site].reshape(3, 3)
-        weight_in_site = rot.T @ self._gripper_weight
-        com_offset = rot.T @ (self.data.subtree_com[self._ft_body] - self.data.site_xpos[self._ft_site])
-        force = -(raw_f + weight_in_site)
-        torque = -(raw_t + _cross3(com_offset, weight_in_site))
-        return np.concatenate([force, torque])
+        return contact_wrench(self.data.sensordata[self._force_adr : self._force_adr + 3],
+                              self.data.sensordata[self._torque_adr : self._torque_adr + 3],
+                              self.data.site_xmat[self._ft_site].reshape(3, 3), self._gripper_weight,
+                              self.data.subtree_com[self._ft_body], self.data.site_xpos[self._ft_site])
 
     def _update_stages(self) -> bool:
         """Advance the progress stages (see :data:`STAGE_NAMES`); return robosuite's success."""
