@@ -3,8 +3,8 @@
 1. Deterministic actor latency per decision: SB3 ``model.predict(obs, deterministic=True)`` and the bare actor
    vs LeRobot's ``predict_action_chunk`` (with its processors) on the same weights, plus where the time goes
    (ResNet backbone / transformer encoder+decoder).
-2. Share of rollout time spent in the baseline penalty, both ways: batched across envs inside PACPPO's
-   rollout (policy mean, Algorithm 1) vs once per env inside ``ChunkStepWrapper`` (executed chunk).
+2. Share of rollout time spent in the baseline penalty of Eq. (9), batched across envs inside PACPPO's rollout
+   (policy mean, Algorithm 1), against a rollout without it (β2 = 0).
 3. Env (control) steps per second of a short PACPPO training run.
 
 Random-weight ACT (no download). Example (the cpu-sized figures in the README)::
@@ -78,10 +78,10 @@ def timed_interleaved(fns: dict, n: int) -> dict[str, list[float]]:
     return out
 
 
-def venv(args, ckpt=None):
+def venv(args):
     env_kwargs = dict(cameras=tuple(args.cameras), image_size=args.image_size, environment_state=not args.cameras)
     return make_vec_env("MetalTouch-Contour-v0", n_envs=args.n_envs, seed=0, env_kwargs=env_kwargs,
-                        wrapper_class=ChunkStepWrapper, wrapper_kwargs=dict(chunk_size=args.c, baseline=ckpt))
+                        wrapper_class=ChunkStepWrapper, wrapper_kwargs=dict(chunk_size=args.c))
 
 
 def rollout_seconds(model: PACPPO) -> tuple[float, float]:
@@ -89,7 +89,7 @@ def rollout_seconds(model: PACPPO) -> tuple[float, float]:
     callback.on_training_start(locals(), globals())
     t0 = time.perf_counter()
     model.collect_rollouts(model.env, callback, model.rollout_buffer, n_rollout_steps=model.n_steps)
-    return time.perf_counter() - t0, callback.callbacks[0].baseline_s
+    return time.perf_counter() - t0, model.logger.name_to_value["rollout/baseline_time_share"]
 
 
 def main() -> None:
@@ -145,19 +145,14 @@ def main() -> None:
         env.close()
 
         # -------------------------------------------------------------------- 2. baseline penalty
-        batched, batched_base = rollout_seconds(model)
-        per_env_model = PACPPO("ACTPolicy", venv(args, ckpt), n_steps=args.n_steps, n_epochs=1,
-                               batch_size=args.n_envs * args.n_steps // 2, policy_kwargs=dict(pretrained_path=ckpt))
-        per_env, _ = rollout_seconds(per_env_model)
+        batched, batched_share = rollout_seconds(model)
         no_penalty = PACPPO("ACTPolicy", venv(args), n_steps=args.n_steps, n_epochs=1, beta2=0.0,
                             batch_size=args.n_envs * args.n_steps // 2, policy_kwargs=dict(pretrained_path=ckpt))
         plain, _ = rollout_seconds(no_penalty)
         chunks = args.n_envs * args.n_steps
         print(f"\n2. rollout of {chunks} chunks ({chunks * args.c} control steps), seconds")
         print(f"   no penalty                      {plain:7.2f}")
-        print(f"   batched in PACPPO (kept)        {batched:7.2f}   baseline share {batched_base / batched:5.1%}")
-        print(f"   per env in ChunkStepWrapper     {per_env:7.2f}   baseline share "
-              f"{max(per_env - plain, 0) / per_env:5.1%} (by difference)")
+        print(f"   batched in PACPPO               {batched:7.2f}   baseline share {batched_share:5.1%}")
 
         # ------------------------------------------------------------------------- 3. training speed
         total = args.train_iterations * chunks
@@ -166,7 +161,7 @@ def main() -> None:
         elapsed = time.perf_counter() - t0
         print(f"\n3. PACPPO.learn: {total} chunks = {total * args.c} control steps in {elapsed:.1f} s -> "
               f"{total * args.c / elapsed:.1f} env steps/s (n_epochs=1, batch {model.batch_size})")
-        for m in (model, per_env_model, no_penalty):
+        for m in (model, no_penalty):
             m.env.close()  # close renderers explicitly (EGL errors at exit otherwise)
 
 

@@ -30,7 +30,7 @@ class ChunkRolloutBufferSamples(NamedTuple):
 
 class ChunkRolloutBuffer(DictRolloutBuffer):
     """:class:`~stable_baselines3.common.buffers.DictRolloutBuffer` + ``chunk_steps`` (actions executed per chunk),
-    written by :class:`~pacact_sb3.pac_ppo.PACPPO`'s rollout hook at ``pos`` before SB3 adds the transition."""
+    written by :meth:`~pacact_sb3.pac_ppo.PACPPO.collect_rollouts` at ``pos`` before it adds the transition."""
 
     def reset(self) -> None:
         self.chunk_steps = np.zeros((self.buffer_size, self.n_envs), dtype=np.float32)

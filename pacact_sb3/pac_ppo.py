@@ -9,8 +9,9 @@ Differences from SB3's PPO, and nothing else:
   KL ≈ E_{a~π_old}[(ρ − 1) − log ρ] with ρ = π_θ(a|s)/π_old(a|s) over the chunk's c·d_a dims (the
   rollout's log-probs are all it needs; unbiased, ≥ 0, differentiable, exactly 0 at θ = θ_old). The
   closed form for two diagonal Gaussians would need π_old's means, which SB3's buffer does not keep.
-* The baseline penalty of Algorithm 1 (d = ‖μ_θ(s) − μ_base(s)‖², r = R_env − β2·d) is computed in the
-  rollout, batched across all envs, with the policy mean — unless the wrapper already applies its own.
+* The baseline penalty of Eq. (9) / Algorithm 1 (d = ‖μ_θ(s) − μ_base(s)‖², r = R_env − β2·d) is computed in
+  the rollout (:meth:`PACPPO.collect_rollouts`, SB3's loop with the changes written in), batched across all envs,
+  with the policy mean.
   The frozen baseline is rebuilt from the pretrained checkpoint on the first ``learn()``, never pickled: the zip
   keeps its path and a digest of its weights (``policy.pretrained_ref``), checked before it is used.
 * Separate learning rates per optimizer group (actor ``learning_rate``, critic × ``critic_lr_scale``).
@@ -46,11 +47,13 @@ import numpy as np
 import torch as th
 from gymnasium import spaces
 from stable_baselines3 import PPO
-from stable_baselines3.common.callbacks import BaseCallback, CallbackList
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.distributions import Distribution
 from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.running_mean_std import RunningMeanStd
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
-from stable_baselines3.common.utils import explained_variance
+from stable_baselines3.common.utils import explained_variance, obs_as_tensor
+from stable_baselines3.common.vec_env import VecEnv
 from torch.nn import functional as F
 
 from .buffers import ChunkRolloutBuffer
@@ -66,85 +69,46 @@ def kl_k3(log_prob: th.Tensor, old_log_prob: th.Tensor) -> th.Tensor:
     return th.exp(log_ratio) - 1.0 - log_ratio  # Eq. (8): D̂_KL(π_old‖π_θ), k3 estimator
 
 
-class BaselinePenalty(BaseCallback):
-    """Rollout hook of :class:`PACPPO`: batched baseline penalty (when the env has none) and rollout stats."""
+class RolloutStats:
+    """What :meth:`PACPPO.collect_rollouts` logs of one rollout: the baseline penalty (and its d in both units),
+    the env reward, the cut-short chunks, the force statistics of the episodes and the baseline's time share.
 
-    def _on_rollout_start(self) -> None:
+    :param n_envs: number of envs.
+    """
+
+    def __init__(self, n_envs: int) -> None:
         self.penalties: list[np.ndarray] = []
+        self.distances: list[tuple[np.ndarray, np.ndarray]] = []
         self.env_rewards: list[float] = []
-        self.traces = [[] for _ in range(self.training_env.num_envs)]
+        self.traces: list[list[float]] = [[] for _ in range(n_envs)]
         self.finished: list[np.ndarray] = []
         self.baseline_s = 0.0
         self.cut_short_count = 0
-        self.distances: list[tuple[np.ndarray, np.ndarray]] = []
         self.start = time.perf_counter()
 
-    def _on_step(self) -> bool:
-        model: PACPPO = self.model  # type: ignore[assignment]
-        rewards, infos, dones = self.locals["rewards"], self.locals["infos"], self.locals["dones"]
-        self._record_chunk_steps(model, infos, dones, rewards)
-        if model.batched_baseline:
-            t0 = time.perf_counter()
-            with th.no_grad():
-                mu_base = model.baseline_actor(self.locals["obs_tensor"])
-                diff = model.policy.last_mean - mu_base
-                d_env = diff.pow(2).sum(dim=1).cpu().numpy()
-                d_normalized = (diff / model.policy.action_scale).pow(2).sum(dim=1).cpu().numpy()
-            self.distances.append((d_env, d_normalized))
-            # Algorithm 1: d = ‖μ_θ(s) − μ_base(s)‖² with the policy mean, all envs in one batch (env units, or
-            # the checkpoint's normalised action units with penalty_space="normalized")
-            d = d_normalized if model.penalty_space == "normalized" else d_env
-            penalty = model.beta2 * d
-            rewards -= penalty.astype(rewards.dtype)  # Eq. (9) (r'_t): r = R_env − β2·d, in place (SB3's buffer)
-            self.baseline_s += time.perf_counter() - t0
-        else:
-            penalty = np.array([info.get("baseline_penalty", 0.0) for info in infos])
+    def add(self, penalty: np.ndarray, infos: list[dict], dones: np.ndarray) -> None:
+        """One chunk step of all envs."""
         self.penalties.append(penalty)
         for i, info in enumerate(infos):
-            info["baseline_penalty"] = float(penalty[i])
             self.env_rewards.append(float(info.get("env_reward", np.nan)))
             self.traces[i].extend(info.get("forces", ()))
             if dones[i]:
                 self.finished.append(np.asarray(self.traces[i]))
                 self.traces[i] = []
-        return True
 
-    def _record_chunk_steps(self, model: PACPPO, infos: list[dict], dones: np.ndarray, rewards: np.ndarray) -> None:
-        """Store each chunk's executed actions; with ``cut_short="executed"`` re-score a cut-short chunk's log-prob
-        over them and correct SB3's time-limit bootstrap from Γ·V(s_T) to γ^k·V(s_T)."""
-        policy, c = model.policy, model.chunk_size
-        steps = np.array([info.get("chunk_steps", c) for info in infos])
-        model.rollout_buffer.chunk_steps[model.rollout_buffer.pos] = steps  # SB3 adds this transition at pos
-        short = np.flatnonzero(steps < c)
-        if model.cut_short != "executed" or len(short) == 0:
-            return
-        self.cut_short_count += len(short)
-        with th.no_grad():
-            distribution = policy._distribution(policy.last_mean)
-            actions = th.as_tensor(self.locals["actions"], device=model.device)
-            log_prob = policy.chunk_log_prob(distribution, actions, th.as_tensor(steps, device=model.device))
-            self.locals["log_probs"][short] = log_prob[short]
-            for idx in short:
-                info = infos[idx]
-                truncated = info.get("TimeLimit.truncated", False) and info.get("terminal_observation") is not None
-                if dones[idx] and truncated:
-                    value = policy.predict_values(policy.obs_to_tensor(info["terminal_observation"])[0])[0].item()
-                    # SB3 then adds Γ·V(s_T); a chunk of k steps discounts its successor by γ^k
-                    rewards[idx] += (model.step_gamma ** steps[idx] - model.gamma) * value
-
-    def _on_rollout_end(self) -> None:
-        self.logger.record("rollout/cut_short_chunks", self.cut_short_count)
+    def record(self, logger) -> None:
+        logger.record("rollout/cut_short_chunks", self.cut_short_count)
         if self.distances:  # d = ‖μ_θ − μ_base‖² per chunk, both units, whichever the penalty uses
-            self.logger.record("rollout/baseline_d_env", float(np.mean([d for d, _ in self.distances])))
-            self.logger.record("rollout/baseline_d_normalized", float(np.mean([d for _, d in self.distances])))
-        self.logger.record("rollout/baseline_penalty", float(np.mean(self.penalties)))
-        self.logger.record("rollout/env_reward", float(np.nanmean(self.env_rewards)))
+            logger.record("rollout/baseline_d_env", float(np.mean([d for d, _ in self.distances])))
+            logger.record("rollout/baseline_d_normalized", float(np.mean([d for _, d in self.distances])))
+        logger.record("rollout/baseline_penalty", float(np.mean(self.penalties)))
+        logger.record("rollout/env_reward", float(np.nanmean(self.env_rewards)))
         total = time.perf_counter() - self.start
-        self.logger.record("rollout/baseline_time_share", self.baseline_s / max(total, 1e-9))
+        logger.record("rollout/baseline_time_share", self.baseline_s / max(total, 1e-9))
         traces = self.finished + [np.asarray(t) for t in self.traces if t]
         if traces:
             for key, value in force_safety_stats(traces, horizon=None).items():
-                self.logger.record(f"rollout/force_{key}", value)
+                logger.record(f"rollout/force_{key}", value)
 
 
 class PACPPO(PPO):
@@ -159,8 +123,7 @@ class PACPPO(PPO):
     :param n_epochs: PPO epochs (paper 8).
     :param gamma: the step-wise discount γ (paper 0.99); GAE uses Γ = γ^c.
     :param beta1: β1, weight of the KL(π_old ‖ π_θ) loss term (paper 3.0).
-    :param beta2: β2, weight of the batched baseline penalty (paper 2.0); ignored where the wrapper
-        penalises itself.
+    :param beta2: β2, weight of the baseline penalty of Eq. (9) (paper 2.0); 0: no penalty, no baseline.
     :param critic_warmup_steps: chunk steps (summed over envs) during which the actor and log σ stay frozen
         and only the critic is trained (0, the paper: none).
     :param cut_short: ``"executed"`` (a chunk cut short by its episode's end is scored over its executed actions,
@@ -230,13 +193,11 @@ class PACPPO(PPO):
         if self.env is not None:
             try:
                 sizes = set(self.env.get_attr("chunk_size"))
-                penalising = self.env.get_attr("has_baseline")
             except AttributeError as err:
                 raise ValueError("PACPPO needs envs wrapped in pacact_sb3.ChunkStepWrapper") from err
             if len(sizes) != 1:
                 raise ValueError(f"all envs must use one chunk size, got {sorted(sizes)}")
             self.chunk_size = sizes.pop()
-            self.batched_baseline = not any(penalising) and self.beta2 > 0
         self.gamma = self.step_gamma**self.chunk_size  # Eq. (3): chunk-level GAE with Γ = γ^c
         self.policy_kwargs = {"chunk_size": self.chunk_size, **self.policy_kwargs}  # c from the wrapper
         super()._setup_model()
@@ -253,14 +214,119 @@ class PACPPO(PPO):
         done = self.num_timesteps / max(self._total_timesteps * self.log_std_anneal, 1e-9)
         return start + (self.log_std_final - start) * min(max(done, 0.0), 1.0)
 
-    def collect_rollouts(self, env, callback, rollout_buffer, n_rollout_steps: int) -> bool:
+    # ------------------------------------------------------------------------------------------ rollout
+    def collect_rollouts(self, env: VecEnv, callback: BaseCallback, rollout_buffer: ChunkRolloutBuffer,
+                         n_rollout_steps: int) -> bool:
+        """SB3's ``OnPolicyAlgorithm.collect_rollouts`` (2.9.2) with PAC-ACT's changes written in, as sb3-contrib's
+        ``MaskablePPO`` writes in its action masks. After each chunk step:
+
+        * the baseline penalty of Eq. (9) is subtracted from the reward (:meth:`baseline_penalty`, with the policy
+          mean, all envs in one batch) and stored in ``info["baseline_penalty"]``;
+        * the buffer gets the chunk's executed-step count; with ``cut_short="executed"`` a chunk cut short by the
+          end of its episode is scored over its executed actions only, and a time-limit bootstrap of a chunk of
+          k steps uses γ^k (SB3: Γ = γ^c for every chunk).
+
+        Before the rollout the ``log_std_final`` schedule sets log σ; after it, :class:`RolloutStats` are logged.
+        SB3's ``use_sde``, squashing and discrete branches are left out: the ACT policy has none of them.
+        """
+        assert self._last_obs is not None, "No previous observation was provided"
         if self.log_std_final is not None:  # set before the rollout: train() scores it with the same σ
             with th.no_grad():
                 self.policy.log_std.fill_(self.scheduled_log_std())
-        return super().collect_rollouts(env, callback, rollout_buffer, n_rollout_steps)
+        self.policy.set_training_mode(False)
+        n_steps = 0
+        rollout_buffer.reset()
+        stats = RolloutStats(env.num_envs)
+        callback.on_rollout_start()
+
+        while n_steps < n_rollout_steps:
+            with th.no_grad():
+                obs_tensor = obs_as_tensor(self._last_obs, self.device)
+                actions, values, log_probs, distribution = self.policy.forward_with_distribution(obs_tensor)
+            actions = actions.cpu().numpy()
+            clipped_actions = np.clip(actions, self.action_space.low, self.action_space.high)
+            new_obs, rewards, dones, infos = env.step(clipped_actions)
+            self.num_timesteps += env.num_envs
+
+            chunk_steps = np.array([info["chunk_steps"] for info in infos])
+            if self.cut_short == "executed":
+                stats.cut_short_count += self._cut_short_chunks(distribution, actions, chunk_steps, log_probs,
+                                                                rewards, infos, dones)
+            penalty = np.zeros(env.num_envs)
+            if self.beta2 > 0:
+                t0 = time.perf_counter()
+                penalty, d_env, d_normalized = self.baseline_penalty(obs_tensor, distribution.distribution.mean)
+                stats.baseline_s += time.perf_counter() - t0
+                stats.distances.append((d_env, d_normalized))
+                rewards -= penalty.astype(rewards.dtype)  # Eq. (9) (r'_t): r = R_env − β2·d
+            for info, p in zip(infos, penalty, strict=True):
+                info["baseline_penalty"] = float(p)
+            stats.add(penalty, infos, dones)
+
+            callback.update_locals(locals())
+            if not callback.on_step():
+                return False
+            self._update_info_buffer(infos, dones)
+            n_steps += 1
+
+            # time-out bootstrap with the value function (SB3's), Γ·V(s_T)
+            for idx, done in enumerate(dones):
+                terminal_obs = infos[idx].get("terminal_observation")
+                if done and terminal_obs is not None and infos[idx].get("TimeLimit.truncated", False):
+                    with th.no_grad():
+                        terminal_value = self.policy.predict_values(self.policy.obs_to_tensor(terminal_obs)[0])[0]
+                    rewards[idx] += self.gamma * terminal_value
+
+            rollout_buffer.chunk_steps[rollout_buffer.pos] = chunk_steps  # the transition added next, at pos
+            rollout_buffer.add(self._last_obs, actions, rewards, self._last_episode_starts, values, log_probs)
+            self._last_obs = new_obs
+            self._last_episode_starts = dones
+
+        with th.no_grad():
+            values = self.policy.predict_values(obs_as_tensor(new_obs, self.device))
+        rollout_buffer.compute_returns_and_advantage(last_values=values, dones=dones)
+        stats.record(self.logger)
+        callback.update_locals(locals())
+        callback.on_rollout_end()
+        return True
+
+    def _cut_short_chunks(self, distribution: Distribution, actions: np.ndarray, chunk_steps: np.ndarray,
+                          log_probs: th.Tensor, rewards: np.ndarray, infos: list[dict], dones: np.ndarray) -> int:
+        """``cut_short="executed"``: re-score each chunk cut short by the end of its episode (k < c actions ran)
+        over its executed actions, in ``log_probs``, and correct its time-limit bootstrap from SB3's Γ·V(s_T)
+        (added after this) to γ^k·V(s_T), in ``rewards``. Returns how many chunks were cut short."""
+        short = np.flatnonzero(chunk_steps < self.chunk_size)
+        if len(short) == 0:
+            return 0
+        policy = self.policy
+        with th.no_grad():
+            executed = policy.chunk_log_prob(distribution, th.as_tensor(actions, device=self.device),
+                                             th.as_tensor(chunk_steps, device=self.device))
+            log_probs[short] = executed[short]
+            for idx in short:
+                terminal_obs = infos[idx].get("terminal_observation")
+                if dones[idx] and infos[idx].get("TimeLimit.truncated", False) and terminal_obs is not None:
+                    value = policy.predict_values(policy.obs_to_tensor(terminal_obs)[0])[0].item()
+                    rewards[idx] += (self.step_gamma ** chunk_steps[idx] - self.gamma) * value  # Γ → γ^k
+        return len(short)
+
+    def baseline_penalty(self, obs: dict[str, th.Tensor], mean: th.Tensor) -> tuple[np.ndarray, ...]:
+        """β2·d per env, with d = ‖μ_θ(s) − μ_base(s)‖² (Algorithm 1: the policy mean against the frozen baseline).
+
+        :param obs: the batch of observations the chunks were chosen at.
+        :param mean: μ_θ(s) of that batch, (n_envs, c·d_a), env units.
+        :return: the penalty β2·d, and d in env units and in the checkpoint's normalised action units (the
+            penalty uses the units of ``penalty_space``).
+        """
+        with th.no_grad():
+            diff = mean - self.baseline_actor(obs)
+            d_env = diff.pow(2).sum(dim=1).cpu().numpy()
+            d_normalized = (diff / self.policy.action_scale).pow(2).sum(dim=1).cpu().numpy()
+        d = d_normalized if self.penalty_space == "normalized" else d_env
+        return self.beta2 * d, d_env, d_normalized  # Eq. (9) (r'_t): the penalty β2·d of r' = r − β2·d
 
     def _setup_learn(self, total_timesteps: int, callback: MaybeCallback = None, *args: Any, **kwargs: Any):
-        if self.batched_baseline and self.baseline_actor is None:
+        if self.beta2 > 0 and self.baseline_actor is None:
             self.baseline_actor = self._make_baseline()
         return super()._setup_learn(total_timesteps, callback, *args, **kwargs)
 
@@ -282,10 +348,6 @@ class PACPPO(PPO):
             warnings.warn("policy built from act_config (no checkpoint path): the baseline is a copy of the "
                           "current actor, not of the pretrained one", stacklevel=3)
         return frozen(copy.deepcopy(self.policy.actor))
-
-    def _init_callback(self, callback: MaybeCallback, progress_bar: bool = False) -> BaseCallback:
-        callbacks = [] if callback is None else list(callback) if isinstance(callback, list) else [callback]
-        return super()._init_callback(CallbackList([BaselinePenalty(), *callbacks]), progress_bar)
 
     def _update_value_normalization(self) -> None:
         """Running mean / std of the rollout's returns; the value head's last layer is rescaled so V(s) is

@@ -217,11 +217,14 @@ class ACTActorCriticPolicy(ActorCriticPolicy):
         return (per_dim * executed).sum(dim=1)
 
     def forward(self, obs: PyTorchObs, deterministic: bool = False):
-        mean = self.actor(obs)
-        self.last_mean = mean  # μ_θ(s), read by PACPPO's batched baseline penalty (Algorithm 1)
-        distribution = self._distribution(mean)
+        return self.forward_with_distribution(obs, deterministic)[:3]
+
+    def forward_with_distribution(self, obs: PyTorchObs, deterministic: bool = False):
+        """SB3's ``forward`` (actions, V(s), log π(a|s)) and the distribution, whose mean μ_θ(s) PACPPO's
+        rollout needs for the baseline penalty of Eq. (9)."""
+        distribution = self._distribution(self.actor(obs))
         actions = distribution.get_actions(deterministic=deterministic)
-        return actions, self.predict_values(obs), self.chunk_log_prob(distribution, actions)
+        return actions, self.predict_values(obs), self.chunk_log_prob(distribution, actions), distribution
 
     def evaluate_actions(self, obs: PyTorchObs, actions: torch.Tensor, chunk_steps: torch.Tensor | None = None):
         """V(s), log π(a|s) (over the executed actions with ``chunk_steps``) and the entropy."""

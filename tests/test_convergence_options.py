@@ -40,10 +40,11 @@ def _model(ckpt, venv=None, policy_kwargs=None, **kwargs):
 
 
 def _collect(model):
+    """One rollout; returns what it logged."""
     _, callback = model._setup_learn(model.n_steps * model.n_envs, None)
     callback.on_training_start(locals(), globals())
     model.collect_rollouts(model.env, callback, model.rollout_buffer, n_rollout_steps=model.n_steps)
-    return callback.callbacks[0]
+    return model.logger.name_to_value
 
 
 def test_paper_defaults_unchanged():
@@ -141,10 +142,10 @@ def test_penalty_space_normalized_divides_by_the_action_std(ckpt):
         model = _model(ckpt, penalty_space=space)
         with torch.no_grad():  # move the actor's mean by 0.01 normalised units on every dimension
             model.policy.actor.act.action_head.bias.add_(0.01)
-        penalties[space] = np.concatenate(_collect(model).penalties)
+        penalties[space] = _collect(model)["rollout/baseline_penalty"]  # the same for every chunk
     env_d = 48 * (0.01 * ACTION_STD) ** 2  # the mean moved by 0.01·std rad on 48 dims
-    np.testing.assert_allclose(penalties["env"], 2.0 * env_d, rtol=1e-3)
-    np.testing.assert_allclose(penalties["normalized"], 2.0 * 48 * 0.01**2, rtol=1e-3)
+    assert penalties["env"] == pytest.approx(2.0 * env_d, rel=1e-3)
+    assert penalties["normalized"] == pytest.approx(2.0 * 48 * 0.01**2, rel=1e-3)
 
 
 def test_critic_gradients_clipped_separately(ckpt):

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 import torch
 from stable_baselines3 import PPO
+from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.logger import configure
 from tiny_act import make_tiny_checkpoint
@@ -36,9 +37,9 @@ def img_ckpt(tmp_path_factory):
     return str(make_tiny_checkpoint(tmp_path_factory.mktemp("ckpt") / "img"))
 
 
-def _venv(n_envs=2, chunk_size=8, env_kwargs=STATE_ONLY, baseline=None):
+def _venv(n_envs=2, chunk_size=8, env_kwargs=STATE_ONLY):
     return make_vec_env(ENV_ID, n_envs=n_envs, seed=0, env_kwargs=env_kwargs, wrapper_class=ChunkStepWrapper,
-                        wrapper_kwargs=dict(chunk_size=chunk_size, baseline=baseline))
+                        wrapper_kwargs=dict(chunk_size=chunk_size))
 
 
 def _model(ckpt, venv=None, **kwargs):
@@ -47,11 +48,12 @@ def _model(ckpt, venv=None, **kwargs):
     return PACPPO("ACTPolicy", venv or _venv(), policy_kwargs=policy_kwargs, **kwargs)
 
 
-def _collect(model):
-    _, callback = model._setup_learn(model.n_steps * model.n_envs, None)
+def _collect(model, callback=None):
+    """One rollout; returns what it logged."""
+    _, callback = model._setup_learn(model.n_steps * model.n_envs, callback)
     callback.on_training_start(locals(), globals())
     model.collect_rollouts(model.env, callback, model.rollout_buffer, n_rollout_steps=model.n_steps)
-    return callback.callbacks[0]
+    return model.logger.name_to_value
 
 
 def test_gamma_is_gamma_to_the_c_and_defaults(state_ckpt):
@@ -70,9 +72,9 @@ def test_gamma_is_gamma_to_the_c_and_defaults(state_ckpt):
 
 def test_penalty_zero_at_construction_and_kl_term(state_ckpt):
     model = _model(state_ckpt, batch_size=32)
-    assert model.batched_baseline
-    hooks = _collect(model)
-    assert np.max(np.abs(hooks.penalties)) < 1e-9  # actor mean == frozen baseline at construction
+    logged = _collect(model)
+    assert model.baseline_actor is not None
+    assert logged["rollout/baseline_penalty"] < 1e-9  # actor mean == frozen baseline at construction (d ≥ 0)
     data = next(model.rollout_buffer.get(32))
     _, log_prob, _ = model.policy.evaluate_actions(data.observations, data.actions)
     assert kl_k3(log_prob, data.old_log_prob).mean().item() == pytest.approx(0.0, abs=1e-5)
@@ -113,11 +115,39 @@ def test_critic_warmup_freezes_actor_then_releases_it(state_ckpt):
     assert not torch.equal(head, model.policy.actor.act.action_head.weight)
 
 
-def test_wrapper_baseline_disables_batched_one(state_ckpt):
-    model = _model(state_ckpt, _venv(n_envs=1, baseline=state_ckpt), n_steps=8, batch_size=8)
-    assert not model.batched_baseline
-    hooks = _collect(model)
-    assert len(hooks.penalties) == 8 and model.baseline_actor is None
+class SeenSteps(BaseCallback):
+    """The rewards and infos of each chunk step, as a user callback sees them."""
+
+    def _on_training_start(self) -> None:
+        self.steps = []
+
+    def _on_step(self) -> bool:
+        self.steps.append((self.locals["rewards"].copy(), [dict(info) for info in self.locals["infos"]]))
+        return True
+
+
+def test_baseline_penalty_is_eq9_with_the_policy_mean(state_ckpt):
+    """r' = R_env − β2·‖μ_θ(s) − μ_base(s)‖², in the rewards the buffer and the callbacks get."""
+    model = _model(state_ckpt, n_steps=8)
+    with torch.no_grad():  # μ_θ moves by 0.01 normalised units = 0.01·0.2 rad on all 48 dims (action std 0.2)
+        model.policy.actor.act.action_head.bias.add_(0.01)
+    seen = SeenSteps()
+    logged = _collect(model, seen)
+    d = 48 * (0.01 * 0.2) ** 2
+    assert logged["rollout/baseline_d_env"] == pytest.approx(d, rel=1e-3)
+    assert logged["rollout/baseline_penalty"] == pytest.approx(2.0 * d, rel=1e-3)
+    for step, (rewards, infos) in enumerate(seen.steps):
+        penalty = np.array([info["baseline_penalty"] for info in infos])
+        np.testing.assert_allclose(penalty, 2.0 * d, rtol=1e-3)
+        expected = np.array([info["env_reward"] for info in infos]) - penalty
+        np.testing.assert_allclose(rewards, expected, rtol=1e-6, atol=1e-7)
+        np.testing.assert_array_equal(model.rollout_buffer.rewards[step], rewards)  # no time-out in 8 chunks
+
+    off = _model(state_ckpt, n_steps=8, beta2=0.0)  # β2 = 0: no baseline built, rewards are R_env
+    seen = SeenSteps()
+    assert _collect(off, seen)["rollout/baseline_penalty"] == 0.0 and off.baseline_actor is None
+    rewards, infos = seen.steps[0]
+    np.testing.assert_array_equal(rewards, np.array([info["env_reward"] for info in infos], dtype=rewards.dtype))
 
 
 def test_save_load_both_ways_and_export(img_ckpt, tmp_path):

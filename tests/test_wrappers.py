@@ -1,11 +1,10 @@
-"""ChunkStepWrapper: R_τ, early stop, aggregated info, no inner rendering, baseline penalty, bad input."""
+"""ChunkStepWrapper: R_τ, early stop, aggregated info, no inner rendering (the chunk MDP; Eq. (9)'s baseline
+penalty is PACPPO's, tests/test_pac_ppo.py)."""
 
 import gymnasium as gym
 import numpy as np
-import pytest
 import torch
 from gymnasium import spaces
-from tiny_act import make_tiny_checkpoint
 
 import pacact_sb3  # noqa: F401  (registers the env ids)
 from pacact_sb3 import ChunkStepWrapper
@@ -43,7 +42,7 @@ def test_reward_sum_and_actions_in_order():
     env.reset(seed=0)
     chunk = np.arange(8, dtype=np.float32) / 10
     obs, reward, terminated, truncated, info = env.step(chunk)
-    assert reward == 1 + 2 + 3 + 4 and info["env_reward"] == 10 and info["baseline_penalty"] == 0
+    assert reward == 1 + 2 + 3 + 4 and info["env_reward"] == 10 and "baseline_penalty" not in info
     assert info["chunk_steps"] == 4 and obs[0] == 4 and not terminated
     np.testing.assert_allclose(np.stack(env.unwrapped.actions), chunk.reshape(4, 2))
     assert info["forces"] == [1.0, 2.0, 3.0, 4.0] and info["max_force"] == 4.0
@@ -61,32 +60,10 @@ def test_early_stop_inside_chunk():
     assert env.unwrapped.render_observations  # restored after an early stop
 
 
-@pytest.fixture(scope="module")
-def state_ckpt(tmp_path_factory):
-    return make_tiny_checkpoint(tmp_path_factory.mktemp("ckpt") / "act", cameras=(), environment_state=True)
-
-
-def test_metal_touch_chunk_info_and_baseline_penalty(state_ckpt):
-    env = ChunkStepWrapper(gym.make("MetalTouch-Contour-v0", **STATE_ONLY), chunk_size=8, baseline=str(state_ckpt))
+def test_metal_touch_chunk_info():
+    env = ChunkStepWrapper(gym.make("MetalTouch-Contour-v0", **STATE_ONLY), chunk_size=8)
     obs, _ = env.reset(seed=0)
-    mu_base = env.baseline_chunk(obs)
-    assert mu_base.shape == (48,)
-    obs, reward, _, _, info = env.step(mu_base)  # executing the baseline's own chunk: penalty 0
-    assert info["baseline_penalty"] == pytest.approx(0.0, abs=1e-10) and reward == pytest.approx(info["env_reward"])
+    _, reward, _, _, info = env.step(np.tile(obs["observation.state"], 8))  # hold the start pose
+    assert reward == info["env_reward"] and info["chunk_steps"] == 8
     assert len(info["forces"]) == 8 and {"regions_touched", "n_regions_touched", "is_success"} <= set(info)
-    delta = np.full(48, 0.01)
-    _, reward, _, _, info = env.step(env.baseline_chunk(obs) + delta)
-    assert info["baseline_penalty"] == pytest.approx(2.0 * 48 * 1e-4, rel=1e-3)  # β2·‖a − μ_base‖²
-    assert reward == pytest.approx(info["env_reward"] - info["baseline_penalty"])
     env.close()
-
-
-def test_bad_inputs_are_clear_errors(tmp_path, state_ckpt):
-    make = lambda **kw: gym.make("MetalTouch-Contour-v0", **kw)  # noqa: E731
-    wide = make_tiny_checkpoint(tmp_path / "wide", cameras=(), environment_state=True, action_dim=7)
-    with pytest.raises(ValueError, match="action size is 7"):
-        ChunkStepWrapper(make(**STATE_ONLY), 8, baseline=str(wide))
-    with pytest.raises(ValueError, match="exceeds the checkpoint's chunk_size=10"):
-        ChunkStepWrapper(make(**STATE_ONLY), 12, baseline=str(state_ckpt))
-    with pytest.raises(ValueError, match="observation.environment_state"):
-        ChunkStepWrapper(make(cameras=()), 8, baseline=str(state_ckpt))
