@@ -81,7 +81,7 @@ def timed_interleaved(fns: dict, n: int) -> dict[str, list[float]]:
 def venv(args):
     env_kwargs = dict(cameras=tuple(args.cameras), image_size=args.image_size, environment_state=not args.cameras)
     return make_vec_env("MetalTouch-Contour-v0", n_envs=args.n_envs, seed=0, env_kwargs=env_kwargs,
-                        wrapper_class=ChunkStepWrapper, wrapper_kwargs=dict(chunk_size=args.c))
+                        wrapper_class=ChunkStepWrapper, wrapper_kwargs=dict(n_action_steps=args.c))
 
 
 def rollout_seconds(model: PACPPO) -> tuple[float, float]:

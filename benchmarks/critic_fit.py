@@ -84,7 +84,7 @@ def main() -> None:
     parser.add_argument("--env", default="MetalTouch-Contour-v0")
     parser.add_argument("--episodes", type=int, default=60)
     parser.add_argument("--seed", type=int, default=556)
-    parser.add_argument("--chunk-size", type=int, default=10)
+    parser.add_argument("--n-action-steps", type=int, default=10)
     parser.add_argument("--log-std", type=float, default=-5.0)
     parser.add_argument("--noise-space", default="env", choices=["env", "normalized"])
     parser.add_argument("--gamma", type=float, default=0.99, help="step-wise γ (Γ = γ^c)")
@@ -96,12 +96,12 @@ def main() -> None:
     torch.manual_seed(0)
 
     features = load_act_checkpoint(args.checkpoint)[0].config.input_features
-    env = ChunkStepWrapper(gym.make(args.env, **env_kwargs_from_features(features)), chunk_size=args.chunk_size)
+    env = ChunkStepWrapper(gym.make(args.env, **env_kwargs_from_features(features)), n_action_steps=args.n_action_steps)
     policy = ACTActorCriticPolicy(env.observation_space, env.action_space, lambda _: 1e-6,
                                   pretrained_path=args.checkpoint, log_std_init=args.log_std,
-                                  noise_space=args.noise_space, chunk_size=args.chunk_size).eval()
+                                  noise_space=args.noise_space, n_action_steps=args.n_action_steps).eval()
     episodes = collect(policy, env, [args.seed * 10_000 + i for i in range(args.episodes)],
-                       args.gamma**args.chunk_size)
+                       args.gamma**args.n_action_steps)
     split = 2 * len(episodes) // 3
     train, test = concat(episodes[:split]), concat(episodes[split:])
     r = train[1]

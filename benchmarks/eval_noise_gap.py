@@ -42,7 +42,7 @@ STALL_WINDOW, STALL_MM = 100, 5.0
 CONTACT_N = 0.5
 
 
-def load_policy(path: str, chunk_size: int):
+def load_policy(path: str, n_action_steps: int):
     """(ACTActorCriticPolicy, env kwargs): a PAC-ACT zip's policy, or the BC checkpoint wrapped (mean = BC chunk)."""
     from pacact_sb3 import ACTActorCriticPolicy
     from pacact_sb3.pac_ppo import PACPPO
@@ -53,11 +53,12 @@ def load_policy(path: str, chunk_size: int):
         from pacact_sb3.lerobot_bridge import load_act_checkpoint
 
         features = load_act_checkpoint(path)[0].config.input_features
-        dim = 6 * chunk_size
+        dim = 6 * n_action_steps
         space = gym.spaces.Box(-np.inf, np.inf, (dim,), np.float32)
         env = gym.make("MetalTouch-Contour-v0", **checkpoint_env_kwargs(features, path))
         policy = ACTActorCriticPolicy(env.observation_space, space, lambda _: 1e-6, pretrained_path=path,
-                                      log_std_init=-2.5, noise_space="normalized", chunk_size=chunk_size)
+                                      log_std_init=-2.5, noise_space="normalized",
+                                      n_action_steps=n_action_steps)
         env.close()
     policy.eval()
     return policy, checkpoint_env_kwargs(policy.lerobot_config.input_features, policy.pretrained_path)
@@ -84,7 +85,7 @@ def run_episode(policy, env, seed: int, log_std: float | None, noise_from: int =
         if not queue:
             deterministic = log_std is None or steps < noise_from
             chunk, _ = policy.predict(obs, deterministic=deterministic)
-            queue = list(np.asarray(chunk, dtype=np.float32).reshape(policy.chunk_size, -1))
+            queue = list(np.asarray(chunk, dtype=np.float32).reshape(policy.n_action_steps, -1))
         obs, _, terminated, truncated, info = env.step(queue.pop(0))
         steps += 1
         forces.append(info["f_total"])
@@ -146,7 +147,7 @@ def main() -> None:
     parser.add_argument("--env", default="MetalTouch-Contour-v0")
     parser.add_argument("--seed", type=int, default=1000, help="validation seed (reset seeds seed·10⁴ + i)")
     parser.add_argument("--episodes", type=int, default=50)
-    parser.add_argument("--chunk-size", type=int, default=10, help="c for the BC checkpoint (zips keep theirs)")
+    parser.add_argument("--n-action-steps", type=int, default=10, help="c for the BC checkpoint (zips keep theirs)")
     parser.add_argument("--log-std", type=float, nargs="*", default=[-4.5, -3.5, -2.5],
                         help="evaluation log σ, normalised action units")
     parser.add_argument("--rescue", type=float, default=None, help="re-run deterministic failures with this log σ "
@@ -165,7 +166,7 @@ def main() -> None:
     rows, episodes_out, start = [], {}, time.perf_counter()
     for item in args.policies:
         label, path = item.split("=", 1)
-        policy, env_kwargs = load_policy(path, args.chunk_size)
+        policy, env_kwargs = load_policy(path, args.n_action_steps)
         env = gym.make(args.env, max_episode_steps=max_steps, **env_kwargs)
         settings = [("deterministic", None)] + [(f"log σ {s:+.1f}", s) for s in args.log_std]
         det = None

@@ -30,7 +30,7 @@ FORCE_LIMIT = 60.0
 
 def make_policy(checkpoint: str, env: ChunkStepWrapper, log_std: float, space: str) -> ACTActorCriticPolicy:
     return ACTActorCriticPolicy(env.observation_space, env.action_space, lambda _: 1e-6, pretrained_path=checkpoint,
-                                log_std_init=log_std, noise_space=space, chunk_size=env.chunk_size).eval()
+                                log_std_init=log_std, noise_space=space, n_action_steps=env.n_action_steps).eval()
 
 
 def rollout(policy: ACTActorCriticPolicy, env: ChunkStepWrapper, seed: int, deterministic: bool) -> dict:
@@ -41,7 +41,7 @@ def rollout(policy: ACTActorCriticPolicy, env: ChunkStepWrapper, seed: int, dete
     base = env.env
     while not done:
         chunk, _ = policy.predict(obs, deterministic=deterministic)
-        chunk = chunk.reshape(env.chunk_size, -1)
+        chunk = chunk.reshape(env.n_action_steps, -1)
         chunks += 1
         for i, action in enumerate(chunk):
             obs, _, terminated, truncated, info = base.step(action.astype(np.float32))
@@ -50,7 +50,7 @@ def rollout(policy: ACTActorCriticPolicy, env: ChunkStepWrapper, seed: int, dete
                 terms[key] = terms.get(key, 0.0) + value
             done = terminated or truncated
             if done:
-                cut_short += i + 1 < env.chunk_size
+                cut_short += i + 1 < env.n_action_steps
                 break
     forces = np.asarray(forces)
     return {"success": bool(info["is_success"]), "return": sum(terms.values()), "terms": terms, "chunks": chunks,
@@ -85,7 +85,7 @@ def main() -> None:
     parser.add_argument("--env", default="MetalTouch-Contour-v0")
     parser.add_argument("--episodes", type=int, default=50)
     parser.add_argument("--seed", type=int, default=555, help="reset seeds seed·10⁴ + i (not a test seed)")
-    parser.add_argument("--chunk-size", type=int, default=10)
+    parser.add_argument("--n-action-steps", type=int, default=10)
     parser.add_argument("--log-std", type=float, nargs="+", default=[-5.5, -5.0, -6.5, -8.0])
     parser.add_argument("--spaces", nargs="+", default=["env", "normalized"], choices=["env", "normalized"])
     parser.add_argument("--no-deterministic", action="store_true", help="skip the deterministic row")
@@ -94,11 +94,12 @@ def main() -> None:
     torch.set_num_threads(1)
 
     features = load_act_checkpoint(args.checkpoint)[0].config.input_features
-    env = ChunkStepWrapper(gym.make(args.env, **env_kwargs_from_features(features)), chunk_size=args.chunk_size)
+    env = ChunkStepWrapper(gym.make(args.env, **env_kwargs_from_features(features)), n_action_steps=args.n_action_steps)
     seeds = [args.seed * 10_000 + i for i in range(args.episodes)]
     scale = make_policy(args.checkpoint, env, -5.5, "normalized").action_scale[: env.step_action_dim]
-    print(f"{args.env}, c = {args.chunk_size}, {args.episodes} episodes (limit {env.spec.max_episode_steps or 512});"
-          f" action std per joint (rad): {np.round(scale.numpy(), 4).tolist()}")
+    print(f"{args.env}, c = {args.n_action_steps}, {args.episodes} episodes "
+          f"(limit {env.spec.max_episode_steps or 512}); action std per joint (rad): "
+          f"{np.round(scale.numpy(), 4).tolist()}")
     print(f"{'setting':>22} | success | return mean ± std  |   worst  | p_force  | var share | peak F | >60 N  | "
           f"ep>60 | cut short")
     rows = []
@@ -112,7 +113,7 @@ def main() -> None:
             rows.append(summarise(f"log σ {log_std:+.1f} ({space})", [rollout(policy, env, s, False) for s in seeds]))
     if args.json:
         with open(args.json, "w") as f:
-            json.dump({"env": args.env, "episodes": args.episodes, "chunk_size": args.chunk_size,
+            json.dump({"env": args.env, "episodes": args.episodes, "n_action_steps": args.n_action_steps,
                        "action_std": scale.tolist(), "rows": rows}, f, indent=2)
 
 

@@ -72,12 +72,12 @@ class DeployedActor(nn.Module):
         self.act = copy.deepcopy(actor.act).eval()
         if hasattr(self.act, "backbone"):
             fold_frozen_batch_norms(self.act.backbone)
-        self.inputs, self.unnormalizer, self.n_actions = actor.inputs, actor.unnormalizer, actor.n_actions
+        self.inputs, self.unnormalizer, self.n_action_steps = actor.inputs, actor.unnormalizer, actor.n_action_steps
         self.keys = list(actor.inputs.keys)
 
     def forward(self, *observations: Tensor) -> Tensor:
         batch = self.inputs(dict(zip(self.keys, observations, strict=True)))
-        actions = predict_chunk(self.act, batch, self.n_actions, one_backbone_call=True)
+        actions = predict_chunk(self.act, batch, self.n_action_steps, one_backbone_call=True)
         return self.unnormalizer._normalize_action(actions, inverse=True).flatten(1)  # env units
 
 
@@ -149,8 +149,8 @@ def export_onnx(model: str | os.PathLike, out: str | os.PathLike, overwrite: boo
         "source": source,
         "inputs": [{"name": n, "shape": ["batch", *x.shape[1:]], "dtype": str(x.dtype).removeprefix("torch.")}
                    for n, x in zip(names, examples, strict=True)],
-        "output": {"name": "action", "shape": ["batch", actor.n_actions * action_dim], "dtype": "float32"},
-        "chunk_size": actor.n_actions,
+        "output": {"name": "action", "shape": ["batch", actor.n_action_steps * action_dim], "dtype": "float32"},
+        "n_action_steps": actor.n_action_steps,
         "action_dim": action_dim,
         "env_kwargs": env_kwargs,
         "opset": OPSET,
@@ -188,7 +188,9 @@ class OnnxRunner:
         self.meta = json.loads(meta_path.read_text())
         self.session = onnx_session(path)
         self.name = name or path.stem
-        self.chunk_size, self.action_dim = int(self.meta["chunk_size"]), int(self.meta["action_dim"])
+        # c: "chunk_size" in files exported before LeRobot's names (where chunk_size is K)
+        self.n_action_steps = int(self.meta.get("n_action_steps", self.meta.get("chunk_size")))
+        self.action_dim = int(self.meta["action_dim"])
         self._queue: list[np.ndarray] = []
 
     def env_kwargs(self) -> dict:
@@ -213,7 +215,7 @@ class OnnxRunner:
     def predict(self, observation: dict[str, np.ndarray]) -> np.ndarray:
         """The (c, d_a) chunk for one raw observation."""
         feed = {spec["name"]: np.asarray(observation[spec["name"]])[None] for spec in self.meta["inputs"]}
-        return self.session.run(None, feed)[0].reshape(self.chunk_size, self.action_dim)
+        return self.session.run(None, feed)[0].reshape(self.n_action_steps, self.action_dim)
 
     def act(self, observation: dict[str, np.ndarray]) -> tuple[np.ndarray, bool]:
         decided = not self._queue

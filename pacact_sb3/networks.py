@@ -15,8 +15,10 @@ Every network takes *raw* observations (images 0..255, H×W×3 or 3×H×W; joint
 from __future__ import annotations
 
 import copy
+import numbers
 import warnings
 from collections.abc import Mapping
+from typing import Any
 
 import torch
 from torch import Tensor, nn
@@ -38,6 +40,41 @@ def find_normalizers(preprocessor, postprocessor):
         raise ValueError("expected one NormalizerProcessorStep in the preprocessor and one "
                          f"UnnormalizerProcessorStep in the postprocessor, got {len(norm)} and {len(unnorm)}")
     return norm[0], unnorm[0]
+
+
+def check_n_action_steps(n_action_steps: Any, chunk_size: int | None = None) -> int:
+    """c, the actions executed per chunk (LeRobot's ``n_action_steps``), checked once for every component that
+    takes it: an integer ≥ 1 and, given the checkpoint's K (LeRobot's ``chunk_size``), at most K.
+
+    :param n_action_steps: c.
+    :param chunk_size: K, the actions ACT predicts per decision (None: not known here).
+    :return: c as an ``int``.
+    :raises ValueError: naming what is wrong.
+    """
+    if isinstance(n_action_steps, bool) or not isinstance(n_action_steps, numbers.Integral) or n_action_steps < 1:
+        raise ValueError(f"n_action_steps (c) must be an integer >= 1, got {n_action_steps!r}")
+    if chunk_size is not None and n_action_steps > chunk_size:
+        raise ValueError(f"n_action_steps c={n_action_steps} exceeds the checkpoint's chunk_size={chunk_size}: "
+                         "execute fewer actions per chunk (ChunkStepWrapper n_action_steps), or pretrain with a "
+                         "larger K (lerobot-train --policy.chunk_size)")
+    return int(n_action_steps)
+
+
+def renamed_chunk_size(n_action_steps: int | None, chunk_size: int | None, owner: str) -> int | None:
+    """c given under its old name ``chunk_size`` (a YAML ``env_wrapper`` entry, a zip saved before LeRobot's names:
+    ``chunk_size`` is K, ``n_action_steps`` is c): a DeprecationWarning, and that value is c.
+
+    :param n_action_steps: c under its name.
+    :param chunk_size: c under the old name, or None.
+    :param owner: the class that was given it, for the message.
+    :return: c.
+    """
+    if chunk_size is None:
+        return n_action_steps
+    warnings.warn(f"{owner}(chunk_size=...) is deprecated: pass n_action_steps, the executed actions per chunk "
+                  "(LeRobot's name; chunk_size is ACT's K); a saved model is updated by saving it again",
+                  DeprecationWarning, stacklevel=3)
+    return chunk_size
 
 
 class ACTInputs:
@@ -99,7 +136,7 @@ def disable_dropout(module: nn.Module) -> nn.Module:
 
 
 class ACTChunkActor(nn.Module):
-    """μ_θ(s): the first ``n_actions`` actions of ACT's chunk, flattened, in env units.
+    """μ_θ(s): the first ``n_action_steps`` actions of ACT's chunk, flattened, in env units.
 
     # Eq. (4): μ_θ(s) = ACT_backbone(s): the CVAE is removed, latent z = 0 (``keep_cvae=False``)
 
@@ -107,19 +144,17 @@ class ACTChunkActor(nn.Module):
     :param config: its ``ACTConfig``.
     :param inputs: the :class:`ACTInputs` of the checkpoint.
     :param unnormalizer: the checkpoint's ``UnnormalizerProcessorStep`` (actions back to env units).
-    :param n_actions: c, the executed chunk length (≤ ``config.chunk_size``).
+    :param n_action_steps: c, the actions executed per chunk (≤ K, ``config.chunk_size``).
     :param keep_cvae: ablation: keep the CVAE and sample z ~ N(0, I) at every forward.
     """
 
-    def __init__(self, act: nn.Module, config, inputs: ACTInputs, unnormalizer, n_actions: int,
+    def __init__(self, act: nn.Module, config, inputs: ACTInputs, unnormalizer, n_action_steps: int,
                  keep_cvae: bool = False) -> None:
         super().__init__()
-        if not 1 <= n_actions <= config.chunk_size:
-            raise ValueError(f"chunk length c={n_actions} must be in [1, the checkpoint's chunk_size="
-                             f"{config.chunk_size}]")
+        self.n_action_steps = check_n_action_steps(n_action_steps, config.chunk_size)
         self.act = copy.deepcopy(act)
         self.config, self.inputs, self.unnormalizer = config, inputs, unnormalizer
-        self.n_actions, self.keep_cvae = n_actions, keep_cvae
+        self.keep_cvae = keep_cvae
         if keep_cvae:
             if not config.use_vae:
                 raise ValueError("keep_cvae=True needs a checkpoint trained with use_vae=True")
@@ -135,7 +170,7 @@ class ACTChunkActor(nn.Module):
         return self
 
     def forward(self, obs: Mapping[str, Tensor]) -> Tensor:
-        actions = predict_chunk(self.act, self.inputs(obs), self.n_actions)  # ACT.forward, first c actions only
+        actions = predict_chunk(self.act, self.inputs(obs), self.n_action_steps)  # ACT.forward, first c actions only
         actions = self.unnormalizer._normalize_action(actions, inverse=True)  # back to env units (rad)
         return actions.flatten(1)
 
@@ -188,14 +223,14 @@ def encode_observation(act: nn.Module, batch: dict[str, Tensor], one_backbone_ca
     return act.encoder(tokens, pos_embed=pos)
 
 
-def predict_chunk(act: nn.Module, batch: dict[str, Tensor], n_actions: int | None = None,
+def predict_chunk(act: nn.Module, batch: dict[str, Tensor], n_action_steps: int | None = None,
                   one_backbone_call: bool = True) -> Tensor:
-    """The first ``n_actions`` (default: all K) actions of ACT's chunk, (B, n, d_a) in normalised units, at
+    """The first ``n_action_steps`` (default: all K) actions of ACT's chunk, (B, n, d_a) in normalised units, at
     inference (latent = 0): ``ACT.forward`` (lerobot 0.6.1) with :func:`encoder_inputs`, pinned against it by the
     tests. With one decoder layer (LeRobot's default) only n of the K query rows are decoded per sample, exactly:
     see :func:`_decode_first_rows`."""
     config = act.config
-    n = config.chunk_size if n_actions is None else n_actions
+    n = config.chunk_size if n_action_steps is None else n_action_steps
     tokens, pos = encoder_inputs(act, batch, one_backbone_call)
     encoded = act.encoder(tokens, pos_embed=pos)
     if len(act.decoder.layers) == 1 and n < config.chunk_size:
@@ -319,22 +354,13 @@ def load_act(source, dataset_stats: Mapping | None = None):
     return load_act_checkpoint(source, device="cpu")
 
 
-def check_act_fits(config, observation_space, action_dim: int, n_actions: int) -> None:
-    """Clear construction errors: action size, chunk length, observation keys and shapes.
+def check_act_fits(config, observation_space) -> None:
+    """Clear construction errors: the observation keys and shapes the checkpoint reads.
 
     :param config: the checkpoint's ``ACTConfig``.
     :param observation_space: the env's ``spaces.Dict`` (images channel-last or channel-first).
-    :param action_dim: the env's per-step action size d_a.
-    :param n_actions: the chunk length c.
     :raises ValueError: naming what does not fit.
     """
-    ckpt_dim = config.action_feature.shape[0]
-    if ckpt_dim != action_dim:
-        raise ValueError(f"the checkpoint's action size is {ckpt_dim} but the env's action size is {action_dim}")
-    if n_actions > config.chunk_size:
-        raise ValueError(f"chunk length c={n_actions} exceeds the checkpoint's chunk_size={config.chunk_size}: "
-                         "use a smaller ChunkStepWrapper chunk_size, or pretrain with a larger K "
-                         "(lerobot-train --policy.chunk_size)")
     spaces_ = getattr(observation_space, "spaces", None)
     if spaces_ is None:
         raise ValueError(f"ACT needs a Dict observation space with LeRobot keys, got {observation_space}")
@@ -351,11 +377,12 @@ def check_act_fits(config, observation_space, action_dim: int, n_actions: int) -
             raise ValueError(f"{key!r}: the checkpoint expects shape {want} (C x H x W for images), env gives {shape}")
 
 
-def build_actor(source, n_actions: int, keep_cvae: bool = False, dataset_stats: Mapping | None = None):
+def build_actor(source, n_action_steps: int, keep_cvae: bool = False, dataset_stats: Mapping | None = None):
     """:class:`ACTChunkActor` + what it was built from: ``(actor, policy, preprocessor, postprocessor)``."""
     policy, pre, post = load_act(source, dataset_stats)
     norm, unnorm = find_normalizers(pre, post)
-    actor = ACTChunkActor(policy.model, policy.config, ACTInputs(policy.config, norm), unnorm, n_actions, keep_cvae)
+    actor = ACTChunkActor(policy.model, policy.config, ACTInputs(policy.config, norm), unnorm, n_action_steps,
+                          keep_cvae)
     return actor, policy, pre, post
 
 

@@ -3,8 +3,9 @@ Algorithm 1).
 
 Differences from SB3's PPO, and nothing else:
 
-* ``gamma`` is the paper's step-wise γ; GAE and time-out bootstrapping use Γ = γ^c with c read from the
-  env's :class:`~pacact_sb3.ChunkStepWrapper` (``self.gamma`` holds Γ, ``self.step_gamma`` holds γ).
+* ``gamma`` is the paper's step-wise γ; GAE and time-out bootstrapping use Γ = γ^c with c
+  (``n_action_steps``, LeRobot's name) read from the env's :class:`~pacact_sb3.ChunkStepWrapper`
+  (``self.gamma`` holds Γ, ``self.step_gamma`` holds γ).
 * ``train()`` adds β1·D̂_KL(π_old ‖ π_θ) to the loss. Estimator: Schulman's k3,
   KL ≈ E_{a~π_old}[(ρ − 1) − log ρ] with ρ = π_θ(a|s)/π_old(a|s) over the chunk's c·d_a dims (the
   rollout's log-probs are all it needs; unbiased, ≥ 0, differentiable, exactly 0 at θ = θ_old). The
@@ -190,19 +191,22 @@ class PACPPO(PPO):
 
     # ------------------------------------------------------------------------------------------- setup
     def _setup_model(self) -> None:
+        # a zip saved before LeRobot's names holds c as "chunk_size" (and the removed "batched_baseline")
+        legacy_c = self.__dict__.pop("chunk_size", None)
+        self.__dict__.pop("batched_baseline", None)
         if self.env is not None:
             try:
-                sizes = set(self.env.get_attr("chunk_size"))
+                sizes = set(self.env.get_attr("n_action_steps"))
             except AttributeError as err:
                 raise ValueError("PACPPO needs envs wrapped in pacact_sb3.ChunkStepWrapper") from err
             if len(sizes) != 1:
-                raise ValueError(f"all envs must use one chunk size, got {sorted(sizes)}")
-            self.chunk_size = sizes.pop()
-        self.gamma = self.step_gamma**self.chunk_size  # Eq. (3): chunk-level GAE with Γ = γ^c
-        self.policy_kwargs = {"chunk_size": self.chunk_size, **self.policy_kwargs}  # c from the wrapper
+                raise ValueError(f"all envs must execute one chunk length n_action_steps, got {sorted(sizes)}")
+            self.n_action_steps = sizes.pop()
+        elif legacy_c is not None:
+            self.n_action_steps = legacy_c
+        self.gamma = self.step_gamma**self.n_action_steps  # Eq. (3): chunk-level GAE with Γ = γ^c
+        self.policy_kwargs = {"n_action_steps": self.n_action_steps, **self.policy_kwargs}  # c from the wrapper
         super()._setup_model()
-        if getattr(self.policy, "chunk_size", self.chunk_size) != self.chunk_size:
-            raise ValueError(f"policy chunk length {self.policy.chunk_size} != wrapper chunk_size {self.chunk_size}")
         if isinstance(self.policy, ACTActorCriticPolicy):  # what save() pickles: config + processors, no folder
             self.policy_kwargs = self.policy.standalone_kwargs(self.policy_kwargs)
         if self.log_std_final is not None:
@@ -295,7 +299,7 @@ class PACPPO(PPO):
         """``cut_short="executed"``: re-score each chunk cut short by the end of its episode (k < c actions ran)
         over its executed actions, in ``log_probs``, and correct its time-limit bootstrap from SB3's Γ·V(s_T)
         (added after this) to γ^k·V(s_T), in ``rewards``. Returns how many chunks were cut short."""
-        short = np.flatnonzero(chunk_steps < self.chunk_size)
+        short = np.flatnonzero(chunk_steps < self.n_action_steps)
         if len(short) == 0:
             return 0
         policy = self.policy
@@ -343,7 +347,7 @@ class PACPPO(PPO):
             if checkpoint_digest(path) != ref["sha256"]:
                 raise ValueError(f"{path} is not the checkpoint this model was post-trained from (weights digest "
                                  f"{checkpoint_digest(path)[:12]}… != {ref['sha256'][:12]}…)")
-            return frozen(build_actor(path, self.chunk_size)[0].to(self.device))
+            return frozen(build_actor(path, self.n_action_steps)[0].to(self.device))
         if self.num_timesteps > 0:
             warnings.warn("policy built from act_config (no checkpoint path): the baseline is a copy of the "
                           "current actor, not of the pretrained one", stacklevel=3)

@@ -46,6 +46,7 @@ from .networks import (
     check_act_fits,
     find_normalizers,
     load_act,
+    renamed_chunk_size,
 )
 
 CRITICS = {"encoder": ACTEncoderCritic, "flat_decoder": ACTFlatDecoderCritic}
@@ -83,7 +84,10 @@ class ACTActorCriticPolicy(ActorCriticPolicy):
     :param keep_cvae: ablation: keep the CVAE, z ~ N(0, I) at every actor forward.
     :param critic_lr_scale: critic lr / actor lr (paper: 1e-5 / 1e-6 = 10); log σ uses the actor's lr.
     :param value_hidden: hidden widths of the value MLP (paper: 256, 256).
-    :param chunk_size: c; PACPPO passes the wrapper's. If None, c = action-space size / checkpoint d_a.
+    :param n_action_steps: c, the actions executed per chunk (LeRobot's name); PACPPO passes the wrapper's. If
+        None, c = action-space size / checkpoint d_a.
+    :param chunk_size: deprecated, the old name of ``n_action_steps`` (zips saved before the rename carry it): a
+        DeprecationWarning, then used as c.
     """
 
     def __init__(
@@ -99,10 +103,11 @@ class ACTActorCriticPolicy(ActorCriticPolicy):
         keep_cvae: bool = False,
         critic_lr_scale: float = 10.0,
         value_hidden: tuple[int, ...] = (256, 256),
-        chunk_size: int | None = None,
+        n_action_steps: int | None = None,
         noise_space: str = "env",
         processors: tuple | None = None,
         pretrained_ref: dict[str, Any] | None = None,
+        chunk_size: int | None = None,
         **kwargs: Any,
     ) -> None:
         if (pretrained_path is None) == (act_config is None):
@@ -118,7 +123,8 @@ class ACTActorCriticPolicy(ActorCriticPolicy):
         self.pretrained_ref = pretrained_ref
         self.critic_kind, self.keep_cvae = critic, keep_cvae
         self.critic_lr_scale, self.value_hidden = float(critic_lr_scale), tuple(value_hidden)
-        self.chunk_size, self.noise_space = chunk_size, noise_space
+        self.n_action_steps = renamed_chunk_size(n_action_steps, chunk_size, type(self).__name__)
+        self.noise_space = noise_space
         kwargs.setdefault("features_extractor_class", RawObservation)
         kwargs.setdefault("normalize_images", False)
         kwargs["ortho_init"] = False  # never re-initialise pretrained weights
@@ -142,18 +148,18 @@ class ACTActorCriticPolicy(ActorCriticPolicy):
         self.lerobot_config = config
         step_dim = config.action_feature.shape[0]
         total = self.action_space.shape[0]
-        if self.chunk_size is None:
-            if total % step_dim:
-                raise ValueError(f"the checkpoint's action size is {step_dim} but the env's chunk action space "
-                                 f"has {total} dims (not a multiple); is the env's action size the same?")
-            self.chunk_size = total // step_dim
-        elif total != self.chunk_size * step_dim:
+        c = self.n_action_steps
+        if c is None and total % step_dim:
+            raise ValueError(f"the checkpoint's action size is {step_dim} but the env's chunk action space "
+                             f"has {total} dims (not a multiple); is the env's action size the same?")
+        if c is not None and total != c * step_dim:
             raise ValueError(f"the checkpoint's action size is {step_dim} but the env's action size is "
-                             f"{total / self.chunk_size:g} (chunk space of {total} dims for c={self.chunk_size})")
-        check_act_fits(config, self.observation_space, step_dim, self.chunk_size)
+                             f"{total / c:g} (chunk space of {total} dims for c={c})")
+        check_act_fits(config, self.observation_space)
         norm, unnorm = find_normalizers(self.preprocessor, self.postprocessor)
         inputs = ACTInputs(config, norm)
-        self.actor = ACTChunkActor(policy.model, config, inputs, unnorm, self.chunk_size, self.keep_cvae)
+        self.actor = ACTChunkActor(policy.model, config, inputs, unnorm, total // step_dim, self.keep_cvae)
+        self.n_action_steps = self.actor.n_action_steps
         self.critic = CRITICS[self.critic_kind](policy.model, inputs, self.value_hidden)
         del policy  # the actor and the critic hold their own copies
 
@@ -162,7 +168,8 @@ class ACTActorCriticPolicy(ActorCriticPolicy):
         self.step_action_dim = step_dim
         self.log_std = nn.Parameter(torch.full((total,), float(self.log_std_init)))
         # env units per normalised action unit, per chunk dim: σ_env = σ·scale with noise_space="normalized"
-        self.register_buffer("action_scale", action_scale(unnorm, step_dim).repeat(self.chunk_size), persistent=False)
+        self.register_buffer("action_scale", action_scale(unnorm, step_dim).repeat(self.n_action_steps),
+                             persistent=False)
         noise_scale = self.action_scale if self.noise_space == "normalized" else torch.ones(total)
         self.register_buffer("log_noise_scale", noise_scale.log(), persistent=False)
         # value normalisation (PACPPO(normalize_values=True)): V(s) = critic(s)·value_std + value_mean
@@ -184,15 +191,16 @@ class ACTActorCriticPolicy(ActorCriticPolicy):
 
     def standalone_kwargs(self, kwargs: Mapping[str, Any]) -> dict[str, Any]:
         """``kwargs`` (policy constructor arguments) with the checkpoint folder replaced by what was read from it:
-        its config and processors, and ``pretrained_ref``. A model saved with them needs no folder to load."""
-        kwargs = {k: v for k, v in kwargs.items() if k not in ("pretrained_path", "dataset_stats")}
+        its config and processors, and ``pretrained_ref``; c under its name ``n_action_steps`` (a zip's old
+        ``chunk_size`` is dropped). A model saved with them needs no folder to load."""
+        kwargs = {k: v for k, v in kwargs.items() if k not in ("pretrained_path", "dataset_stats", "chunk_size")}
         return {**kwargs, "act_config": self.lerobot_config, "processors": (self.preprocessor, self.postprocessor),
-                "pretrained_ref": self.pretrained_ref}
+                "pretrained_ref": self.pretrained_ref, "n_action_steps": self.n_action_steps}
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
         data = super()._get_constructor_parameters()
         data.update(critic=self.critic_kind, keep_cvae=self.keep_cvae, critic_lr_scale=self.critic_lr_scale,
-                    value_hidden=self.value_hidden, chunk_size=self.chunk_size, noise_space=self.noise_space)
+                    value_hidden=self.value_hidden, noise_space=self.noise_space)
         for key in ("net_arch", "activation_fn", "ortho_init"):
             data.pop(key, None)
         return self.standalone_kwargs(data)
@@ -256,7 +264,7 @@ class ACTActorCriticPolicy(ActorCriticPolicy):
         from lerobot.policies.act.modeling_act import ACTPolicy
         from pacact_envs.recording import RENDERING_FILE
 
-        config = dataclasses.replace(self.lerobot_config, use_vae=False, n_action_steps=self.chunk_size,
+        config = dataclasses.replace(self.lerobot_config, use_vae=False, n_action_steps=self.n_action_steps,
                                      temporal_ensemble_coeff=None, pretrained_backbone_weights=None)
         policy = ACTPolicy(config)
         state = {k: v for k, v in self.actor.act.state_dict().items() if not k.startswith("vae_encoder")}

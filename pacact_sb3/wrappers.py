@@ -13,6 +13,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from .networks import check_n_action_steps, renamed_chunk_size
+
 
 class ChunkStepWrapper(gym.Wrapper):
     """Executes c-step action chunks: action space Box(c·d_a) in env units, reward R_τ = Σ_{i<c} r_{τc+i}.
@@ -27,28 +29,28 @@ class ChunkStepWrapper(gym.Wrapper):
     ``n_regions_touched``, ``is_success``, ``reward_terms`` ...).
 
     :param env: a gymnasium env with a Box action space of d_a dims.
-    :param chunk_size: c, actions executed per decision (paper: 8).
+    :param n_action_steps: c, actions executed per decision (LeRobot's name; paper: 8).
+    :param chunk_size: deprecated, the old name of ``n_action_steps`` (as in YAML ``env_wrapper`` entries
+        written before the rename): a DeprecationWarning, then used as c. ``chunk_size`` is ACT's K elsewhere.
     """
 
-    def __init__(self, env: gym.Env, chunk_size: int = 8) -> None:
+    def __init__(self, env: gym.Env, n_action_steps: int = 8, *, chunk_size: int | None = None) -> None:
         super().__init__(env)
         box = env.action_space
         if not isinstance(box, spaces.Box) or len(box.shape) != 1:
             raise ValueError(f"ChunkStepWrapper needs a 1-D Box action space, got {box}")
-        if isinstance(chunk_size, bool) or not isinstance(chunk_size, int | np.integer) or chunk_size < 1:
-            raise ValueError(f"chunk_size must be an integer >= 1, got {chunk_size!r}")
-        self.chunk_size = int(chunk_size)
+        self.n_action_steps = check_n_action_steps(renamed_chunk_size(n_action_steps, chunk_size, "ChunkStepWrapper"))
         self.step_action_dim = box.shape[0]
-        self.action_space = spaces.Box(np.tile(box.low, self.chunk_size), np.tile(box.high, self.chunk_size),
+        self.action_space = spaces.Box(np.tile(box.low, self.n_action_steps), np.tile(box.high, self.n_action_steps),
                                        dtype=box.dtype)
 
     def step(self, action: np.ndarray) -> tuple[Any, float, bool, bool, dict]:
         chunk = np.asarray(action, dtype=np.float64)
-        size = self.chunk_size * self.step_action_dim
+        size = self.n_action_steps * self.step_action_dim
         if chunk.size != size:
-            raise ValueError(f"a chunk action has c·d_a = {self.chunk_size}·{self.step_action_dim} = {size} values "
-                             f"(shape ({size},)), got shape {chunk.shape}")
-        chunk = chunk.reshape(self.chunk_size, self.step_action_dim)
+            raise ValueError(f"a chunk action has c·d_a = {self.n_action_steps}·{self.step_action_dim} = {size} "
+                             f"values (shape ({size},)), got shape {chunk.shape}")
+        chunk = chunk.reshape(self.n_action_steps, self.step_action_dim)
         base = self.env.unwrapped
         skip_render = hasattr(base, "render_observations")
         env_reward, forces, force_torques = 0.0, [], []
@@ -57,7 +59,7 @@ class ChunkStepWrapper(gym.Wrapper):
         try:
             for i, sub_action in enumerate(chunk):
                 if skip_render:
-                    base.render_observations = i == self.chunk_size - 1  # only the observation that is read
+                    base.render_observations = i == self.n_action_steps - 1  # only the observation that is read
                 obs, reward, terminated, truncated, info = self.env.step(sub_action.astype(self.env.action_space.dtype))
                 env_reward += float(reward)  # Eq. (1): R_τ = Σ_{i=0}^{c-1} r_{τc+i}
                 if "f_total" in info:

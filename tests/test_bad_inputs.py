@@ -34,7 +34,7 @@ MetalTouch-Contour-v0:
   n_epochs: 1
   env_wrapper:
     - pacact_sb3.ChunkStepWrapper:
-        chunk_size: 4
+        n_action_steps: 4
   env_kwargs:
     cameras: []
     environment_state: true
@@ -246,7 +246,7 @@ def test_pretrain_on_an_incomplete_dataset_names_what_is_missing(dataset, tmp_pa
 
 
 def test_a_wrong_length_chunk_names_the_expected_shape():
-    env = ChunkStepWrapper(gym.make(ENV_ID, cameras=()), chunk_size=4)
+    env = ChunkStepWrapper(gym.make(ENV_ID, cameras=()), n_action_steps=4)
     env.reset(seed=0)
     try:
         with pytest.raises(ValueError, match=r"c·d_a = 4·6 = 24 values \(shape \(24,\)\), got shape \(23,\)"):
@@ -275,10 +275,10 @@ def test_an_out_of_range_action_is_clipped_in_the_reward_too_and_flagged():
 
 
 @pytest.mark.parametrize("size", [2.7, 2.0, True, "4", 0])
-def test_chunk_size_must_be_a_positive_integer(size):
+def test_n_action_steps_must_be_a_positive_integer(size):
     env = gym.make(ENV_ID, cameras=())
-    with pytest.raises(ValueError, match="chunk_size must be an integer >= 1"):
-        ChunkStepWrapper(env, chunk_size=size)
+    with pytest.raises(ValueError, match=r"n_action_steps \(c\) must be an integer >= 1"):
+        ChunkStepWrapper(env, n_action_steps=size)
     env.close()
 
 

@@ -26,7 +26,7 @@ MetalTouch-Contour-v0:
   learning_rate: lin_1e-4
   env_wrapper:
     - pacact_sb3.ChunkStepWrapper:
-        chunk_size: 8
+        n_action_steps: 8
   env_kwargs:
     cameras: []
     environment_state: true

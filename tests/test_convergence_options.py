@@ -27,10 +27,10 @@ def ckpt(tmp_path_factory):
     return str(make_tiny_checkpoint(tmp_path_factory.mktemp("ckpt") / "state", cameras=(), environment_state=True))
 
 
-def _venv(n_envs=2, chunk_size=8, max_episode_steps=None):
+def _venv(n_envs=2, n_action_steps=8, max_episode_steps=None):
     env_kwargs = dict(STATE_ONLY, **({"max_episode_steps": max_episode_steps} if max_episode_steps else {}))
     return make_vec_env(ENV_ID, n_envs=n_envs, seed=0, env_kwargs=env_kwargs, wrapper_class=ChunkStepWrapper,
-                        wrapper_kwargs=dict(chunk_size=chunk_size))
+                        wrapper_kwargs=dict(n_action_steps=n_action_steps))
 
 
 def _model(ckpt, venv=None, policy_kwargs=None, **kwargs):

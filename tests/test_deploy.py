@@ -87,7 +87,7 @@ def test_deployed_actor_folds_batch_norms_exactly(ckpt, observations):
 
 def test_onnx_export_of_a_zip_runs_like_the_zip(ckpt, observations, tmp_path):
     venv = make_vec_env(ENV_ID, n_envs=1, seed=0, env_kwargs=TWO_CAMERAS, wrapper_class=ChunkStepWrapper,
-                        wrapper_kwargs=dict(chunk_size=5))
+                        wrapper_kwargs=dict(n_action_steps=5))
     model = PACPPO("ACTPolicy", venv, n_steps=4, batch_size=4, n_epochs=1, seed=0,
                    policy_kwargs=dict(pretrained_path=str(ckpt)))
     with torch.no_grad():
@@ -100,7 +100,7 @@ def test_onnx_export_of_a_zip_runs_like_the_zip(ckpt, observations, tmp_path):
     assert [i["name"] for i in meta["inputs"]] == ["observation.state", "observation.images.front",
                                                    "observation.images.wrist"]
     assert meta["inputs"][1] == {"name": "observation.images.front", "shape": ["batch", 32, 32, 3], "dtype": "uint8"}
-    assert meta["output"]["shape"] == ["batch", 30] and meta["chunk_size"] == 5
+    assert meta["output"]["shape"] == ["batch", 30] and meta["n_action_steps"] == 5
     assert meta["env_kwargs"] == {"cameras": ["front", "wrist"], "environment_state": False, "image_size": 32,
                                   "visual_meshes": False}
 
@@ -130,4 +130,4 @@ def test_onnx_export_refuses_what_it_must_not_overwrite(ckpt, tmp_path):
         export_onnx(ckpt, tmp_path / "actor.onnx", overwrite=True)
     assert json.loads((tmp_path / "actor.json").read_text()) == {"my": "notes"}
     exported = export_onnx(ckpt, tmp_path / "bc.onnx")  # a LeRobot checkpoint: its n_action_steps actions
-    assert json.loads(exported.with_suffix(".json").read_text())["chunk_size"] == 10
+    assert json.loads(exported.with_suffix(".json").read_text())["n_action_steps"] == 10

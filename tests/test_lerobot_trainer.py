@@ -45,7 +45,7 @@ MetalTouch-Contour-v0:
   learning_rate: !!float 1e-5
   env_wrapper:
     - pacact_sb3.ChunkStepWrapper:
-        chunk_size: 5
+        n_action_steps: 5
   env_kwargs: {env_kwargs}
   policy_kwargs: "dict(log_std_init=-3.0, noise_space='normalized')"
 """

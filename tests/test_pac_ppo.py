@@ -12,6 +12,7 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.logger import configure
+from stable_baselines3.common.save_util import load_from_zip_file, save_to_zip_file
 from tiny_act import make_tiny_checkpoint
 
 import pacact_sb3  # noqa: F401
@@ -37,9 +38,9 @@ def img_ckpt(tmp_path_factory):
     return str(make_tiny_checkpoint(tmp_path_factory.mktemp("ckpt") / "img"))
 
 
-def _venv(n_envs=2, chunk_size=8, env_kwargs=STATE_ONLY):
+def _venv(n_envs=2, n_action_steps=8, env_kwargs=STATE_ONLY):
     return make_vec_env(ENV_ID, n_envs=n_envs, seed=0, env_kwargs=env_kwargs, wrapper_class=ChunkStepWrapper,
-                        wrapper_kwargs=dict(chunk_size=chunk_size))
+                        wrapper_kwargs=dict(n_action_steps=n_action_steps))
 
 
 def _model(ckpt, venv=None, **kwargs):
@@ -64,7 +65,7 @@ def test_gamma_is_gamma_to_the_c_and_defaults(state_ckpt):
     paper = dict(learning_rate=1e-6, batch_size=32, n_epochs=8, gamma=0.99, gae_lambda=0.95, clip_range=0.2,
                  ent_coef=0.001, beta1=3.0, beta2=2.0)
     assert {k: defaults[k] for k in paper} == paper
-    assert _model(state_ckpt, _venv(chunk_size=4)).gamma == pytest.approx(0.99**4)
+    assert _model(state_ckpt, _venv(n_action_steps=4)).gamma == pytest.approx(0.99**4)
     with pytest.raises(ValueError, match="ChunkStepWrapper"):
         PACPPO("ACTPolicy", make_vec_env(ENV_ID, n_envs=1, env_kwargs=STATE_ONLY),
                policy_kwargs=dict(pretrained_path=state_ckpt))
@@ -178,6 +179,33 @@ def test_save_load_both_ways_and_export(img_ckpt, tmp_path):
     with torch.no_grad():
         chunk = post(policy.predict_action_chunk(pre(observation_to_batch(obs))))[0, :8].reshape(-1).numpy()
     np.testing.assert_allclose(chunk, expected, atol=1e-5)
+    env.close()
+
+
+def test_zip_saved_with_the_old_chunk_size_name_loads(state_ckpt, tmp_path):
+    """A zip written before LeRobot's names (c as ``chunk_size`` in the policy kwargs and on the model) loads with
+    PACPPO and PPO, predicts the same, and is saved again under the new name."""
+    model = _model(state_ckpt, n_steps=4, batch_size=8, n_epochs=1)
+    model.save(tmp_path / "new.zip")
+    data, params, _ = load_from_zip_file(tmp_path / "new.zip")
+    data["policy_kwargs"]["chunk_size"] = data["policy_kwargs"].pop("n_action_steps")
+    data["chunk_size"] = data.pop("n_action_steps")
+    save_to_zip_file(tmp_path / "old.zip", data=data, params=params)
+    env = gym.make(ENV_ID, **STATE_ONLY)
+    obs, _ = env.reset(seed=3)
+    expected, _ = model.predict(obs, deterministic=True)
+    for cls in (PACPPO, PPO):
+        with pytest.warns(DeprecationWarning, match="n_action_steps"):
+            loaded = cls.load(tmp_path / "old.zip")
+        assert loaded.policy.n_action_steps == 8
+        np.testing.assert_array_equal(loaded.predict(obs, deterministic=True)[0], expected)
+    with pytest.warns(DeprecationWarning):
+        loaded = PACPPO.load(tmp_path / "old.zip", env=_venv())
+    assert loaded.n_action_steps == 8 and "chunk_size" not in loaded.__dict__
+    loaded.save(tmp_path / "resaved.zip")
+    data, _, _ = load_from_zip_file(tmp_path / "resaved.zip")
+    assert "chunk_size" not in data and "chunk_size" not in data["policy_kwargs"]
+    assert data["policy_kwargs"]["n_action_steps"] == 8
     env.close()
 
 

@@ -31,7 +31,7 @@ def img_ckpt(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def img_env():
-    env = ChunkStepWrapper(gym.make("MetalTouch-Contour-v0", **IMG_ENV), chunk_size=C)
+    env = ChunkStepWrapper(gym.make("MetalTouch-Contour-v0", **IMG_ENV), n_action_steps=C)
     yield env
     env.close()
 
@@ -44,7 +44,7 @@ def _lerobot_chunk(path, obs):
 def test_deterministic_actor_equals_lerobot_and_vectranspose(img_ckpt, img_env):
     vec = VecTransposeImage(DummyVecEnv([lambda: img_env]))  # what SB3 does to channel-last image obs
     policy = ACTActorCriticPolicy(vec.observation_space, img_env.action_space, _lr, pretrained_path=img_ckpt)
-    assert policy.chunk_size == C and policy.observation_space["observation.images.front"].shape == (3, 32, 32)
+    assert policy.n_action_steps == C and policy.observation_space["observation.images.front"].shape == (3, 32, 32)
     obs, _ = img_env.reset(seed=3)
     action, _ = policy.predict(obs, deterministic=True)  # raw channel-last obs: SB3 transposes it
     np.testing.assert_allclose(action, _lerobot_chunk(img_ckpt, obs), atol=1e-6)
@@ -103,7 +103,7 @@ def test_bad_inputs(img_ckpt, img_env):
         ACTActorCriticPolicy(img_env.observation_space, img_env.action_space, _lr)
     with pytest.raises(ValueError, match="action size is 6 but the env's action size is 7"):
         space = gym.spaces.Box(-1, 1, (C * 7,))
-        ACTActorCriticPolicy(img_env.observation_space, space, _lr, pretrained_path=img_ckpt, chunk_size=C)
+        ACTActorCriticPolicy(img_env.observation_space, space, _lr, pretrained_path=img_ckpt, n_action_steps=C)
     with pytest.raises(ValueError, match="exceeds the checkpoint's chunk_size"):
         space = gym.spaces.Box(-1, 1, (12 * 6,))
         ACTActorCriticPolicy(img_env.observation_space, space, _lr, pretrained_path=img_ckpt)

@@ -28,7 +28,7 @@ MetalTouch-Contour-v0:
   n_epochs: 1
   env_wrapper:
     - pacact_sb3.ChunkStepWrapper:
-        chunk_size: 4
+        n_action_steps: 4
   env_kwargs:
     cameras: [front]
     image_size: 32

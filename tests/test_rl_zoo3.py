@@ -34,7 +34,7 @@ MetalTouch-Contour-v0:
   cut_short: executed
   env_wrapper:
     - pacact_sb3.ChunkStepWrapper:
-        chunk_size: 4
+        n_action_steps: 4
   env_kwargs:
     cameras: []
     environment_state: true
@@ -64,14 +64,14 @@ def test_repo_configs_pass_rl_zoo3_unchanged(name, env_id, tmp_path, capsys):
     assert manager.n_envs == saved["n_envs"] and manager.n_timesteps == int(saved["n_timesteps"])
     assert manager.eval_env_kwargs == manager.env_kwargs == saved["env_kwargs"]  # evaluation on the trained env
     assert callbacks == [] and vec_wrapper is None
-    c = saved["env_wrapper"][0]["pacact_sb3.ChunkStepWrapper"]["chunk_size"]
+    c = saved["env_wrapper"][0]["pacact_sb3.ChunkStepWrapper"]["n_action_steps"]
 
     class Inner(gym.Env):  # the wrapper is built as rl-zoo3 builds it, on a stand-in env (no MuJoCo here)
         observation_space = gym.spaces.Box(-1.0, 1.0, (3,))
         action_space = gym.spaces.Box(-1.0, 1.0, (2,))
 
     wrapped = wrapper(Inner())
-    assert isinstance(wrapped, ChunkStepWrapper) and wrapped.chunk_size == c
+    assert isinstance(wrapped, ChunkStepWrapper) and wrapped.n_action_steps == c
 
 
 def test_sampler_gives_valid_pac_ppo_kwargs():
@@ -101,7 +101,7 @@ def test_one_experiment_through_rl_zoo3_then_enjoy(tmp_path, monkeypatch, capsys
 
     model = PACPPO.load(run / f"{ENV_ID}.zip")
     assert model.num_timesteps == 16 and model.beta1 == 3.0 and model.normalize_values
-    env = ChunkStepWrapper(gym.make(ENV_ID, cameras=(), environment_state=True), chunk_size=4)
+    env = ChunkStepWrapper(gym.make(ENV_ID, cameras=(), environment_state=True), n_action_steps=4)
     obs, _ = env.reset(seed=0)
     action, _ = model.predict(obs, deterministic=True)
     env.close()

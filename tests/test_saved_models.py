@@ -39,7 +39,7 @@ MetalTouch-Contour-v0:
   learning_rate: !!float 1e-4
   env_wrapper:
     - pacact_sb3.ChunkStepWrapper:
-        chunk_size: 4
+        n_action_steps: 4
   env_kwargs:
     cameras: []
     environment_state: true
@@ -48,7 +48,7 @@ MetalTouch-Contour-v0:
 
 def _venv():
     return make_vec_env(ENV_ID, n_envs=2, seed=0, env_kwargs=STATE_ONLY, wrapper_class=ChunkStepWrapper,
-                        wrapper_kwargs=dict(chunk_size=4))
+                        wrapper_kwargs=dict(n_action_steps=4))
 
 
 def _obs():

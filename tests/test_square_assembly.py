@@ -228,7 +228,7 @@ def test_zoo_square_sections_parse():
     configs = Path(__file__).resolve().parents[1] / "zoo_configs"
     paper = build_run(configs / "pac_ppo.yml", ENV_ID, algo_cls=PACPPO)
     assert paper.n_envs == 16 and paper.env_kwargs == {"cameras": ["agentview", "eye_in_hand"], "image_size": 84}
-    assert paper.wrapper_specs == [("pacact_sb3.ChunkStepWrapper", {"chunk_size": 8})]
+    assert paper.wrapper_specs == [("pacact_sb3.ChunkStepWrapper", {"n_action_steps": 8})]
     assert paper.algo_kwargs["learning_rate"](1.0) == pytest.approx(1e-6) and paper.algo_kwargs["n_epochs"] == 8
     cpu = build_run(configs / "pac_ppo_cpu.yml", ENV_ID, algo_cls=PACPPO)
     assert cpu.env_kwargs == {"cameras": [], "environment_state": True} and cpu.n_envs < 16
@@ -236,7 +236,7 @@ def test_zoo_square_sections_parse():
         assert run.policy_kwargs["log_std_init"] == -3.0  # paper: delta actions
         assert run.algo_kwargs["beta1"] == 3.0 and run.algo_kwargs["beta2"] == 2.0
     env = cpu.env_wrapper(gym.make(ENV_ID, **cpu.env_kwargs))
-    assert isinstance(env, ChunkStepWrapper) and env.action_space.shape == (7 * env.chunk_size,)
+    assert isinstance(env, ChunkStepWrapper) and env.action_space.shape == (7 * env.n_action_steps,)
     env.close()
     assert default_max_steps(ENV_ID) == 500 and default_max_steps("MetalTouch-Contour-v0") == 600
 
@@ -254,7 +254,7 @@ def test_tiny_learn(tmp_path):
     ckpt = make_tiny_checkpoint(tmp_path / "act", cameras=(), environment_state=True, state_dim=9, env_dim=7,
                                 action_dim=7)
     venv = make_vec_env(ENV_ID, n_envs=2, seed=0, env_kwargs={"cameras": (), "environment_state": True},
-                        wrapper_class=ChunkStepWrapper, wrapper_kwargs={"chunk_size": 8})
+                        wrapper_class=ChunkStepWrapper, wrapper_kwargs={"n_action_steps": 8})
     model = PACPPO("ACTPolicy", venv, n_steps=8, batch_size=16, n_epochs=1, seed=0,
                    policy_kwargs={"pretrained_path": str(ckpt), "log_std_init": -3.0})
     assert model.policy.log_std.detach().eq(-3.0).all() and model.action_space.shape == (56,)

@@ -3,6 +3,7 @@ penalty is PACPPO's, tests/test_pac_ppo.py)."""
 
 import gymnasium as gym
 import numpy as np
+import pytest
 import torch
 from gymnasium import spaces
 
@@ -37,7 +38,7 @@ class CountingEnv(gym.Env):
 
 
 def test_reward_sum_and_actions_in_order():
-    env = ChunkStepWrapper(CountingEnv(), chunk_size=4)
+    env = ChunkStepWrapper(CountingEnv(), n_action_steps=4)
     assert env.action_space.shape == (8,)
     env.reset(seed=0)
     chunk = np.arange(8, dtype=np.float32) / 10
@@ -52,7 +53,7 @@ def test_reward_sum_and_actions_in_order():
 
 
 def test_early_stop_inside_chunk():
-    env = ChunkStepWrapper(CountingEnv(end=6), chunk_size=4)
+    env = ChunkStepWrapper(CountingEnv(end=6), n_action_steps=4)
     env.reset(seed=0)
     env.step(np.zeros(8))
     _, reward, terminated, _, info = env.step(np.zeros(8))
@@ -61,9 +62,15 @@ def test_early_stop_inside_chunk():
 
 
 def test_metal_touch_chunk_info():
-    env = ChunkStepWrapper(gym.make("MetalTouch-Contour-v0", **STATE_ONLY), chunk_size=8)
+    env = ChunkStepWrapper(gym.make("MetalTouch-Contour-v0", **STATE_ONLY), n_action_steps=8)
     obs, _ = env.reset(seed=0)
     _, reward, _, _, info = env.step(np.tile(obs["observation.state"], 8))  # hold the start pose
     assert reward == info["env_reward"] and info["chunk_steps"] == 8
     assert len(info["forces"]) == 8 and {"regions_touched", "n_regions_touched", "is_success"} <= set(info)
     env.close()
+
+
+def test_old_chunk_size_keyword_is_c_with_a_deprecation_warning():
+    with pytest.warns(DeprecationWarning, match="n_action_steps"):
+        env = ChunkStepWrapper(CountingEnv(), chunk_size=3)
+    assert env.n_action_steps == 3 and env.action_space.shape == (6,)

@@ -30,7 +30,7 @@ MetalTouch-Contour-v0:
   clip_range: 0.2
   env_wrapper:
     - pacact_sb3.ChunkStepWrapper:
-        chunk_size: 4
+        n_action_steps: 4
   env_kwargs:
     cameras: []
     environment_state: true
@@ -56,7 +56,7 @@ def test_repo_configs_parse_for_every_env():
             run = build_run(REPO_CONFIGS / name, env_id, algo_cls=PACPPO)
             paper = name == "pac_ppo.yml"
             chunk, log_std, lr = (8, -5.5, 1e-6) if paper else (10, -2.5, 2e-6)  # cpu: c = c0, see the file
-            assert run.wrapper_specs == [("pacact_sb3.ChunkStepWrapper", {"chunk_size": chunk})]
+            assert run.wrapper_specs == [("pacact_sb3.ChunkStepWrapper", {"n_action_steps": chunk})]
             assert run.algo_kwargs["beta1"] == 3.0 and run.algo_kwargs["beta2"] == 2.0
             assert run.policy_kwargs["log_std_init"] == log_std
             assert run.policy_kwargs.get("noise_space", "env") == ("env" if paper else "normalized")
@@ -77,7 +77,20 @@ def test_schedules_policy_kwargs_and_wrapper(tiny_conf):
     import gymnasium as gym
 
     env = run.env_wrapper(gym.make(ENV_ID, **run.env_kwargs))
-    assert isinstance(env, ChunkStepWrapper) and env.chunk_size == 4 and env.action_space.shape == (24,)
+    assert isinstance(env, ChunkStepWrapper) and env.n_action_steps == 4 and env.action_space.shape == (24,)
+    env.close()
+
+
+def test_yaml_wrapper_with_the_old_chunk_size_name_still_loads(tiny_conf):
+    """``ChunkStepWrapper: chunk_size: 4`` (c before LeRobot's names) still makes the 4-step wrapper, with a
+    DeprecationWarning."""
+    tiny_conf.write_text(TINY_YAML.replace("n_action_steps: 4", "chunk_size: 4"))
+    run = build_run(tiny_conf, ENV_ID, algo_cls=PACPPO)
+    import gymnasium as gym
+
+    with pytest.warns(DeprecationWarning, match="n_action_steps"):
+        env = run.env_wrapper(gym.make(ENV_ID, **run.env_kwargs))
+    assert env.n_action_steps == 4 and env.action_space.shape == (24,)
     env.close()
 
 

@@ -21,7 +21,7 @@ MetalTouch-Contour-v0: &metal_touch
   cut_short: executed             # chunk-level MDP: a chunk cut short is scored over its executed actions (default)
   env_wrapper:
     - pacact_sb3.ChunkStepWrapper:
-        chunk_size: 8             # paper: c = 8 (pretrained c0 = 10)
+        n_action_steps: 8         # paper: c = 8 (pretrained c0 = 10)
   env_kwargs:
     cameras: [front, wrist]       # paper: two RGB cameras, 512 x 512
     image_size: 512
@@ -62,7 +62,7 @@ SquareAssembly-v0:
   beta2: 2.0                      # paper
   env_wrapper:
     - pacact_sb3.ChunkStepWrapper:
-        chunk_size: 8             # paper: c = 8
+        n_action_steps: 8         # paper: c = 8
   env_kwargs:                     # robosuite's sparse success reward (its staged dense reward pays for hovering)
     cameras: [agentview, eye_in_hand]  # robomimic's two cameras ...
     image_size: 84                # ... at 84 x 84

@@ -20,7 +20,7 @@ MetalTouch-Contour-v0: &metal_touch
   beta2: 2.0                      # paper
   env_wrapper:
     - pacact_sb3.ChunkStepWrapper:
-        chunk_size: 10            # paper 8; the cpu BC policy lost 14-25 points of success executing 8 of its
+        n_action_steps: 10        # paper 8; the cpu BC policy lost 14-25 points of success executing 8 of its
                                   # c0 = 10 actions (measured), so the cpu run keeps c = c0 = 10
   env_kwargs:
     cameras: []                   # state-only variant (the cpu pretrain preset)
@@ -67,7 +67,7 @@ SquareAssembly-v0:
   beta2: 2.0                      # paper
   env_wrapper:
     - pacact_sb3.ChunkStepWrapper:
-        chunk_size: 8             # paper; unlike Metal Touch, executing 8 of the square_cpu policy's c0 = 10
+        n_action_steps: 8         # paper; unlike Metal Touch, executing 8 of the square_cpu policy's c0 = 10
                                   # cost nothing (untrained model, deterministic: 11/50 vs BC 5/50, measured)
   env_kwargs:                     # robosuite's sparse success reward (its staged dense reward pays for hovering)
     cameras: []                   # state-only variant: eef pose + gripper, and the nut's pose

@@ -72,7 +72,7 @@ class SB3Runner:
             model = PACPPO.load(model, device=device)
         self.model = model
         self.name = name or "pacppo"
-        self.chunk_size = int(model.policy.chunk_size)
+        self.n_action_steps = int(model.policy.n_action_steps)
         self._queue: list[np.ndarray] = []
 
     def env_kwargs(self) -> dict:
@@ -97,7 +97,7 @@ class SB3Runner:
                 chunk = self.model.policy.actor({k: torch.as_tensor(v) for k, v in observation.items()})
             space = self.model.action_space  # clipped to the chunk space, as SB3's predict does
             chunk = np.clip(chunk.cpu().numpy()[0], space.low, space.high).astype(np.float32)
-            self._queue = list(chunk.reshape(self.chunk_size, -1))
+            self._queue = list(chunk.reshape(self.n_action_steps, -1))
         return self._queue.pop(0), decided
 
 
