@@ -25,7 +25,7 @@ import numpy as np
 import torch
 from torch import Tensor, nn
 
-from .lerobot_bridge import OBS_IMAGES_PREFIX, checkpoint_env_kwargs, resolve_checkpoint
+from .lerobot_bridge import OBS_IMAGES_PREFIX, checkpoint_env_kwargs, resolve_checkpoint, unnormalize_action
 from .networks import ACTChunkActor, build_actor, predict_chunk
 
 FORMAT = "pacact-onnx-actor/1"
@@ -78,7 +78,7 @@ class DeployedActor(nn.Module):
     def forward(self, *observations: Tensor) -> Tensor:
         batch = self.inputs(dict(zip(self.keys, observations, strict=True)))
         actions = predict_chunk(self.act, batch, self.n_action_steps, one_backbone_call=True)
-        return self.unnormalizer._normalize_action(actions, inverse=True).flatten(1)  # env units
+        return unnormalize_action(self.unnormalizer, actions).flatten(1)  # env units
 
 
 def _actor_source(model: str | os.PathLike) -> tuple[ACTChunkActor, dict[str, Any], str]:

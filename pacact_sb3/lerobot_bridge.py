@@ -1,5 +1,8 @@
 """The one place that knows LeRobot's formats: ACT checkpoints, processors, features and batches.
 
+(LeRobot's training machinery, ``lerobot-train``'s loop, is :mod:`pacact_sb3.pretrain`'s; the keys are
+LeRobot's own constants, ``lerobot.utils.constants``.)
+
 Env observations keep LeRobot's keys (``observation.state``, ``observation.images.<camera>``,
 ``observation.environment_state``) with images as H x W x 3 uint8; :func:`observation_to_batch` turns them
 into the batch LeRobot's processors expect, once, for every consumer. A checkpoint is LeRobot's own layout
@@ -20,6 +23,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import torch
+from lerobot.utils.constants import ACTION, OBS_ENV_STATE, OBS_IMAGES, OBS_STATE
 
 if TYPE_CHECKING:
     import gymnasium as gym
@@ -28,10 +32,7 @@ if TYPE_CHECKING:
     from lerobot.policies.act.modeling_act import ACTPolicy
     from lerobot.processor import PolicyProcessorPipeline
 
-OBS_STATE = "observation.state"
-OBS_ENV_STATE = "observation.environment_state"
-OBS_IMAGES_PREFIX = "observation.images."
-ACTION = "action"
+OBS_IMAGES_PREFIX = OBS_IMAGES + "."  # camera keys: observation.images.<camera>
 # Recorded as data (force-safety statistics), never a policy input: the paper's ACT sees no force. LeRobot's
 # trainer lists it in input_features all the same, and ACT ignores it (see act_read_features).
 NON_POLICY_FEATURES = ("observation.force",)
@@ -68,6 +69,22 @@ def observation_to_batch(observation: Mapping[str, Any], device: str | torch.dev
             tensor = tensor.unsqueeze(0) if tensor.ndim == 1 else tensor
         batch[key] = tensor.to(device)
     return batch
+
+
+def normalize_observation(normalizer, batch: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
+    """A batch through a checkpoint's ``NormalizerProcessorStep``: LeRobot's own transform, by its public step
+    call on a transition that holds only the observation."""
+    from lerobot.processor import TransitionKey, create_transition
+
+    return normalizer(create_transition(observation=batch))[TransitionKey.OBSERVATION]
+
+
+def unnormalize_action(unnormalizer, action: torch.Tensor) -> torch.Tensor:
+    """Normalised actions back to env units by a checkpoint's ``UnnormalizerProcessorStep`` (its public step call
+    on a transition that holds only the action)."""
+    from lerobot.processor import TransitionKey, create_transition
+
+    return unnormalizer(create_transition(action=action))[TransitionKey.ACTION]
 
 
 # -------------------------------------------------------------------------------------------- features

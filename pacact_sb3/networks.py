@@ -23,7 +23,16 @@ from typing import Any
 import torch
 from torch import Tensor, nn
 
-from .lerobot_bridge import OBS_IMAGES_PREFIX, act_read_features, load_act_checkpoint
+from .lerobot_bridge import (
+    OBS_ENV_STATE,
+    OBS_IMAGES,
+    OBS_IMAGES_PREFIX,
+    OBS_STATE,
+    act_read_features,
+    load_act_checkpoint,
+    normalize_observation,
+    unnormalize_action,
+)
 
 
 def find_normalizers(preprocessor, postprocessor):
@@ -106,9 +115,9 @@ class ACTInputs:
                 x = x.to(torch.float32)
                 x = x.unsqueeze(0) if x.ndim == 1 else x
             batch[key] = x
-        batch = self.normalizer._normalize_observation(batch, inverse=False)
+        batch = normalize_observation(self.normalizer, batch)
         if self.image_keys:
-            batch["observation.images"] = [batch[k] for k in self.image_keys]  # as ACTPolicy does
+            batch[OBS_IMAGES] = [batch[k] for k in self.image_keys]  # as ACTPolicy does
         return batch
 
 
@@ -171,7 +180,7 @@ class ACTChunkActor(nn.Module):
 
     def forward(self, obs: Mapping[str, Tensor]) -> Tensor:
         actions = predict_chunk(self.act, self.inputs(obs), self.n_action_steps)  # ACT.forward, first c actions only
-        actions = self.unnormalizer._normalize_action(actions, inverse=True)  # back to env units (rad)
+        actions = unnormalize_action(self.unnormalizer, actions)  # back to env units (rad)
         return actions.flatten(1)
 
     @torch.no_grad()
@@ -184,8 +193,7 @@ def action_scale(unnormalizer, action_dim: int) -> Tensor:
     """Env units per normalised action unit, per action dimension (d_a,): the slope of the checkpoint's affine
     action unnormalisation (the action std for LeRobot's default MEAN_STD, (max − min)/2 for MIN_MAX)."""
     zero, one = torch.zeros(1, action_dim), torch.ones(1, action_dim)
-    inverse = unnormalizer._normalize_action
-    return (inverse(one, inverse=True) - inverse(zero, inverse=True))[0]
+    return (unnormalize_action(unnormalizer, one) - unnormalize_action(unnormalizer, zero))[0]
 
 
 def encoder_inputs(act: nn.Module, batch: dict[str, Tensor], one_backbone_call: bool = False) -> tuple[Tensor, Tensor]:
@@ -196,15 +204,15 @@ def encoder_inputs(act: nn.Module, batch: dict[str, Tensor], one_backbone_call: 
         frozen) instead of one call per camera as LeRobot does.
     """
     config = act.config
-    state = batch["observation.state"]
+    state = batch[OBS_STATE]
     latent = torch.zeros(state.shape[0], config.latent_dim, dtype=state.dtype, device=state.device)
     tokens = [act.encoder_latent_input_proj(latent)]
     pos = list(act.encoder_1d_feature_pos_embed.weight.unsqueeze(1))
     if config.robot_state_feature:
         tokens.append(act.encoder_robot_state_input_proj(state))
     if config.env_state_feature:
-        tokens.append(act.encoder_env_state_input_proj(batch["observation.environment_state"]))
-    images = batch.get("observation.images", [])
+        tokens.append(act.encoder_env_state_input_proj(batch[OBS_ENV_STATE]))
+    images = batch.get(OBS_IMAGES, [])
     if one_backbone_call and len({img.shape for img in images}) == 1:
         feature_maps = act.backbone(torch.cat(images))["feature_map"].chunk(len(images))
     else:

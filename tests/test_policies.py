@@ -11,7 +11,7 @@ from tiny_act import make_tiny_checkpoint, synthetic_stats, tiny_act_config
 import pacact_sb3  # noqa: F401
 from pacact_sb3 import ACTActorCriticPolicy, ChunkStepWrapper
 from pacact_sb3.lerobot_bridge import load_act_checkpoint, observation_to_batch
-from pacact_sb3.networks import encode_observation
+from pacact_sb3.networks import ACTInputs, encode_observation, find_normalizers
 
 # One thread: on a shared 2-core machine, 2 OpenMP threads competing with other jobs ran ~30x slower.
 torch.set_num_threads(1)
@@ -71,17 +71,31 @@ def test_pretrained_weights_untouched_log_std_and_lrs(img_ckpt, img_env):
     assert any(p is policy.log_std for p in policy.optimizer.param_groups[0]["params"])
 
 
-def test_critic_encoder_matches_lerobot_encoder(img_ckpt, img_env):
-    policy = ACTActorCriticPolicy(img_env.observation_space, img_env.action_space, _lr, pretrained_path=img_ckpt)
-    obs, _ = img_env.reset(seed=0)
-    batch = policy.actor.inputs({k: torch.as_tensor(v)[None] for k, v in obs.items()})
+@pytest.mark.parametrize("features", [dict(), dict(cameras=("front", "wrist"), environment_state=True)],
+                         ids=["front+state", "two cameras+state+env state"])
+def test_encoder_copy_is_lerobots_forward(tmp_path, features):
+    """networks.encoder_inputs / encode_observation copy the encoder half of ``ACT.forward`` (lerobot 0.6.1) for
+    the critic: pinned against what LeRobot's own forward, of the unmodified model, feeds its decoder (state,
+    environment state, every camera; one backbone call per camera or one for all), and the critic runs it."""
+    ckpt = make_tiny_checkpoint(tmp_path / "act", **features)
+    policy, pre, post = load_act_checkpoint(ckpt)
+    env = gym.make("MetalTouch-Contour-v0", image_size=32, **features)
+    obs = [env.reset(seed=seed)[0] for seed in (0, 1)]
+    env.close()
+    batch = ACTInputs(policy.config, find_normalizers(pre, post)[0])(
+        {k: torch.as_tensor(np.stack([o[k] for o in obs])) for k in obs[0]})
     captured = {}
-    hook = policy.actor.act.encoder.register_forward_hook(lambda m, i, o: captured.setdefault("out", o))
+    hook = policy.model.encoder.register_forward_hook(lambda m, i, o: captured.setdefault("out", o))
     with torch.no_grad():
-        policy.actor.act(batch)
-        mine = encode_observation(policy.actor.act, batch)
-    hook.remove()
-    torch.testing.assert_close(mine, captured["out"])
+        policy.eval().model(batch)  # LeRobot's ACT.forward, latent 0 at inference
+        hook.remove()
+        for one_call in (False, True):
+            torch.testing.assert_close(encode_observation(policy.model, batch, one_call), captured["out"])
+        space = gym.spaces.Box(-np.inf, np.inf, (C * 6,))
+        critic = ACTActorCriticPolicy(env.observation_space, space, _lr, pretrained_path=ckpt).critic
+        pooled = captured["out"].mean(dim=0)  # Eq. (5): V(s) = MLP(pool(ACT_encoder(s)))
+        torch.testing.assert_close(critic({k: torch.as_tensor(np.stack([o[k] for o in obs])) for k in obs[0]}),
+                                   critic.value_head(pooled))
 
 
 def test_bare_config_and_ablations(img_env):
