@@ -12,9 +12,9 @@ Differences from SB3's PPO, and nothing else:
   closed form for two diagonal Gaussians would need π_old's means, which SB3's buffer does not keep.
 * The baseline penalty of Eq. (9) / Algorithm 1 (d = ‖μ_θ(s) − μ_base(s)‖², r = R_env − β2·d) is computed in
   the rollout (:meth:`PACPPO.collect_rollouts`, SB3's loop with the changes written in), batched across all envs,
-  with the policy mean.
-  The frozen baseline is rebuilt from the pretrained checkpoint on the first ``learn()``, never pickled: the zip
-  keeps its path and a digest of its weights (``policy.pretrained_ref``), checked before it is used.
+  with the policy mean; nowhere else. The frozen baseline is rebuilt from the pretrained checkpoint on the first
+  ``learn()``, never pickled: the zip keeps its path and a digest of its weights (``policy.pretrained_ref``),
+  checked before it is used.
 * Separate learning rates per optimizer group (actor ``learning_rate``, critic × ``critic_lr_scale``).
 * Chunks cut short by the end of their episode (``cut_short="executed"``, the default): the log-prob, ratio and
   KL cover only the executed actions, and a time-limit bootstrap uses γ^k for a chunk of k < c steps — the
