@@ -6,7 +6,9 @@ Two short ``PACPPO.learn()`` runs on the tests' tiny state-only checkpoint (Meta
   γ^k bootstrap and the executed-only log-prob run), learning rate 1e-4 so the actor leaves the baseline and
   the Eq. (9) penalty is non-zero, paper's env-unit penalty;
 * ``c8n``: c = 8 with the convergence options (penalty in normalised units, standardised values, separate
-  critic clipping, σ in normalised units, a log σ schedule).
+  critic clipping, σ in normalised units, a log σ schedule);
+* ``img``: c = 8 on a checkpoint with a 32 px camera (image normalisation, backbone, the frozen baseline's
+  TorchScript backbone).
 
 Each prints, per rollout, the logged rollout/train figures and checksums of the rollout buffer (rewards after
 the penalty, returns, advantages, log-probs, chunk steps), then a checksum of the final parameters, a
@@ -84,11 +86,11 @@ def parameters_digest(model: PACPPO) -> str:
     return digest(np.concatenate([state[k].detach().reshape(-1).numpy() for k in sorted(state)]))
 
 
-def run(name: str, ckpt: str, c: int, total: int, **kwargs) -> None:
-    print(f"== {name}: c={c}, {total} chunk steps, {kwargs}")
+def run(name: str, ckpt: str, c: int, total: int, env_kwargs: dict = STATE_ONLY, **kwargs) -> None:
+    print(f"== {name}: c={c}, {total} chunk steps, {env_kwargs}, {kwargs}")
     torch.manual_seed(0)
     policy_kwargs = {"pretrained_path": ckpt, **kwargs.pop("policy_kwargs", {})}
-    venv = make_vec_env(ENV_ID, n_envs=2, seed=0, env_kwargs=STATE_ONLY,
+    venv = make_vec_env(ENV_ID, n_envs=2, seed=0, env_kwargs=env_kwargs,
                         wrapper_class=lambda env: ChunkStepWrapper(env, c))
     model = PACPPO("ACTPolicy", venv, n_steps=32, batch_size=32, n_epochs=2, seed=0, policy_kwargs=policy_kwargs,
                    **kwargs)
@@ -96,7 +98,7 @@ def run(name: str, ckpt: str, c: int, total: int, **kwargs) -> None:
     model.learn(total_timesteps=total, callback=BufferDigest())
     print(f"  final parameters {parameters_digest(model)}")
 
-    env = ChunkStepWrapper(gym.make(ENV_ID, **STATE_ONLY), c)
+    env = ChunkStepWrapper(gym.make(ENV_ID, **env_kwargs), c)
     obs, _ = env.reset(seed=123)
     reward, steps, done = 0.0, 0, False
     while not done:
@@ -135,6 +137,8 @@ def main() -> None:
         run("c8n", ckpt, 8, 192, learning_rate=1e-4, penalty_space="normalized", normalize_values=True,
             critic_max_grad_norm=0.5, log_std_final=-4.0,
             policy_kwargs=dict(noise_space="normalized", log_std_init=-2.5))
+        image_ckpt = str(make_tiny_checkpoint(Path(tmp) / "image"))
+        run("img", image_ckpt, 8, 128, env_kwargs=dict(cameras=("front",), image_size=32), learning_rate=1e-4)
 
 
 if __name__ == "__main__":
