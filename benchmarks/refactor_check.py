@@ -21,6 +21,8 @@ import sys
 import tempfile
 from pathlib import Path
 
+# c under its old name chunk_size (a DeprecationWarning since LeRobot's names, still c), so that trees from before
+# and after that rename run the same file
 YAML = """
 MetalTouch-Contour-v0:
   n_envs: 2

@@ -47,6 +47,7 @@ from .networks import (
     check_act_fits,
     find_normalizers,
     load_act,
+    renamed_chunk_size,
 )
 
 CRITICS = {"encoder": ACTEncoderCritic, "flat_decoder": ACTFlatDecoderCritic}
@@ -84,10 +85,13 @@ class ACTActorCriticPolicy(ActorCriticPolicy):
     :param keep_cvae: ablation: keep the CVAE, z ~ N(0, I) at every actor forward.
     :param critic_lr_scale: critic lr / actor lr (paper: 1e-5 / 1e-6 = 10); log σ uses the actor's lr.
     :param value_hidden: hidden widths of the value MLP (paper: 256, 256).
-    :param chunk_size: c; PACPPO passes the wrapper's. If None, c = action-space size / checkpoint d_a.
+    :param n_action_steps: c, the actions executed per chunk (LeRobot's name); PACPPO passes the wrapper's. If
+        None, c = action-space size / checkpoint d_a.
     :param noise_correlation: ρ, AR(1) correlation of each action dimension's noise along the chunk's c steps
         (:class:`~pacact_sb3.distributions.ChunkCorrelatedGaussian`; not in the paper). 0 (default): the paper's
         independent noise.
+    :param chunk_size: deprecated, the old name of ``n_action_steps`` (zips saved before the rename carry it): a
+        DeprecationWarning, then used as c.
     """
 
     def __init__(
@@ -103,11 +107,12 @@ class ACTActorCriticPolicy(ActorCriticPolicy):
         keep_cvae: bool = False,
         critic_lr_scale: float = 10.0,
         value_hidden: tuple[int, ...] = (256, 256),
-        chunk_size: int | None = None,
+        n_action_steps: int | None = None,
         noise_space: str = "env",
         noise_correlation: float = 0.0,
         processors: tuple | None = None,
         pretrained_ref: dict[str, Any] | None = None,
+        chunk_size: int | None = None,
         **kwargs: Any,
     ) -> None:
         if (pretrained_path is None) == (act_config is None):
@@ -123,7 +128,8 @@ class ACTActorCriticPolicy(ActorCriticPolicy):
         self.pretrained_ref = pretrained_ref
         self.critic_kind, self.keep_cvae = critic, keep_cvae
         self.critic_lr_scale, self.value_hidden = float(critic_lr_scale), tuple(value_hidden)
-        self.chunk_size, self.noise_space, self.noise_correlation = chunk_size, noise_space, float(noise_correlation)
+        self.n_action_steps = renamed_chunk_size(n_action_steps, chunk_size, type(self).__name__)
+        self.noise_space, self.noise_correlation = noise_space, float(noise_correlation)
         kwargs.setdefault("features_extractor_class", RawObservation)
         kwargs.setdefault("normalize_images", False)
         kwargs["ortho_init"] = False  # never re-initialise pretrained weights
@@ -147,18 +153,18 @@ class ACTActorCriticPolicy(ActorCriticPolicy):
         self.lerobot_config = config
         step_dim = config.action_feature.shape[0]
         total = self.action_space.shape[0]
-        if self.chunk_size is None:
-            if total % step_dim:
-                raise ValueError(f"the checkpoint's action size is {step_dim} but the env's chunk action space "
-                                 f"has {total} dims (not a multiple); is the env's action size the same?")
-            self.chunk_size = total // step_dim
-        elif total != self.chunk_size * step_dim:
+        c = self.n_action_steps
+        if c is None and total % step_dim:
+            raise ValueError(f"the checkpoint's action size is {step_dim} but the env's chunk action space "
+                             f"has {total} dims (not a multiple); is the env's action size the same?")
+        if c is not None and total != c * step_dim:
             raise ValueError(f"the checkpoint's action size is {step_dim} but the env's action size is "
-                             f"{total / self.chunk_size:g} (chunk space of {total} dims for c={self.chunk_size})")
-        check_act_fits(config, self.observation_space, step_dim, self.chunk_size)
+                             f"{total / c:g} (chunk space of {total} dims for c={c})")
+        check_act_fits(config, self.observation_space)
         norm, unnorm = find_normalizers(self.preprocessor, self.postprocessor)
         inputs = ACTInputs(config, norm)
-        self.actor = ACTChunkActor(policy.model, config, inputs, unnorm, self.chunk_size, self.keep_cvae)
+        self.actor = ACTChunkActor(policy.model, config, inputs, unnorm, total // step_dim, self.keep_cvae)
+        self.n_action_steps = self.actor.n_action_steps
         self.critic = CRITICS[self.critic_kind](policy.model, inputs, self.value_hidden)
         del policy  # the actor and the critic hold their own copies
 
@@ -169,7 +175,8 @@ class ACTActorCriticPolicy(ActorCriticPolicy):
             self.action_dist = ChunkCorrelatedGaussian(total, step_dim, self.noise_correlation)
         self.log_std = nn.Parameter(torch.full((total,), float(self.log_std_init)))
         # env units per normalised action unit, per chunk dim: σ_env = σ·scale with noise_space="normalized"
-        self.register_buffer("action_scale", action_scale(unnorm, step_dim).repeat(self.chunk_size), persistent=False)
+        self.register_buffer("action_scale", action_scale(unnorm, step_dim).repeat(self.n_action_steps),
+                             persistent=False)
         noise_scale = self.action_scale if self.noise_space == "normalized" else torch.ones(total)
         self.register_buffer("log_noise_scale", noise_scale.log(), persistent=False)
         # value normalisation (PACPPO(normalize_values=True)): V(s) = critic(s)·value_std + value_mean
@@ -191,15 +198,16 @@ class ACTActorCriticPolicy(ActorCriticPolicy):
 
     def standalone_kwargs(self, kwargs: Mapping[str, Any]) -> dict[str, Any]:
         """``kwargs`` (policy constructor arguments) with the checkpoint folder replaced by what was read from it:
-        its config and processors, and ``pretrained_ref``. A model saved with them needs no folder to load."""
-        kwargs = {k: v for k, v in kwargs.items() if k not in ("pretrained_path", "dataset_stats")}
+        its config and processors, and ``pretrained_ref``; c under its name ``n_action_steps`` (a zip's old
+        ``chunk_size`` is dropped). A model saved with them needs no folder to load."""
+        kwargs = {k: v for k, v in kwargs.items() if k not in ("pretrained_path", "dataset_stats", "chunk_size")}
         return {**kwargs, "act_config": self.lerobot_config, "processors": (self.preprocessor, self.postprocessor),
-                "pretrained_ref": self.pretrained_ref}
+                "pretrained_ref": self.pretrained_ref, "n_action_steps": self.n_action_steps}
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
         data = super()._get_constructor_parameters()
         data.update(critic=self.critic_kind, keep_cvae=self.keep_cvae, critic_lr_scale=self.critic_lr_scale,
-                    value_hidden=self.value_hidden, chunk_size=self.chunk_size, noise_space=self.noise_space,
+                    value_hidden=self.value_hidden, noise_space=self.noise_space,
                     noise_correlation=self.noise_correlation)
         for key in ("net_arch", "activation_fn", "ortho_init"):
             data.pop(key, None)
@@ -228,11 +236,14 @@ class ACTActorCriticPolicy(ActorCriticPolicy):
         return (per_dim * executed).sum(dim=1)
 
     def forward(self, obs: PyTorchObs, deterministic: bool = False):
-        mean = self.actor(obs)
-        self.last_mean = mean  # μ_θ(s), read by PACPPO's batched baseline penalty (Algorithm 1)
-        distribution = self._distribution(mean)
+        return self.forward_with_distribution(obs, deterministic)[:3]
+
+    def forward_with_distribution(self, obs: PyTorchObs, deterministic: bool = False):
+        """SB3's ``forward`` (actions, V(s), log π(a|s)) and the distribution, whose mean μ_θ(s) PACPPO's
+        rollout needs for the baseline penalty of Eq. (9)."""
+        distribution = self._distribution(self.actor(obs))
         actions = distribution.get_actions(deterministic=deterministic)
-        return actions, self.predict_values(obs), self.chunk_log_prob(distribution, actions)
+        return actions, self.predict_values(obs), self.chunk_log_prob(distribution, actions), distribution
 
     def evaluate_actions(self, obs: PyTorchObs, actions: torch.Tensor, chunk_steps: torch.Tensor | None = None):
         """V(s), log π(a|s) (over the executed actions with ``chunk_steps``) and the entropy."""
@@ -264,7 +275,7 @@ class ACTActorCriticPolicy(ActorCriticPolicy):
         from lerobot.policies.act.modeling_act import ACTPolicy
         from pacact_envs.recording import RENDERING_FILE
 
-        config = dataclasses.replace(self.lerobot_config, use_vae=False, n_action_steps=self.chunk_size,
+        config = dataclasses.replace(self.lerobot_config, use_vae=False, n_action_steps=self.n_action_steps,
                                      temporal_ensemble_coeff=None, pretrained_backbone_weights=None)
         policy = ACTPolicy(config)
         state = {k: v for k, v in self.actor.act.state_dict().items() if not k.startswith("vae_encoder")}

@@ -22,7 +22,7 @@ ENV_ID = "MetalTouch-Contour-v0"
 def demo_run(tmp_path_factory):
     root = tmp_path_factory.mktemp("demo")
     zoo = root / "tiny_zoo.yml"
-    zoo.write_text(tiny_zoo_yaml(chunk_size=8, n_steps=8, policy_kwargs="dict(log_std_init=-5.5)"))
+    zoo.write_text(tiny_zoo_yaml(n_action_steps=8, n_steps=8, policy_kwargs="dict(log_std_init=-5.5)"))
     config = DemoConfig(demonstrations=2, pretrain_preset=replace(get_preset("tiny"), images=False),
                         eval_episodes=2, eval_seeds=(42,), pacact_seeds=(0, 1),
                         validation_freq=8, validation_episodes=1)

@@ -31,7 +31,7 @@ ENV_ID = "MetalTouch-Contour-v0"
 
 def _venv():
     return make_vec_env(ENV_ID, n_envs=2, seed=0, env_kwargs=STATE_ONLY, wrapper_class=ChunkStepWrapper,
-                        wrapper_kwargs=dict(chunk_size=4))
+                        wrapper_kwargs=dict(n_action_steps=4))
 
 
 def _obs():

@@ -1,4 +1,5 @@
-"""ChunkStepWrapper: R_τ, early stop, aggregated info, no inner rendering, baseline penalty, bad input."""
+"""ChunkStepWrapper: R_τ, early stop, aggregated info, no inner rendering (the chunk MDP; Eq. (9)'s baseline
+penalty is PACPPO's, tests/test_pac_ppo.py)."""
 
 import gymnasium as gym
 import numpy as np
@@ -6,13 +7,12 @@ import pacact_envs  # noqa: F401  (registers the env ids)
 import pytest
 import torch
 from gymnasium import spaces
-from tiny_act import STATE_ONLY, make_tiny_checkpoint
+from tiny_act import STATE_ONLY
 
 from pacact_sb3 import ChunkStepWrapper
 
 # One thread: on a shared 2-core machine, 2 OpenMP threads competing with other jobs ran ~30x slower.
 torch.set_num_threads(1)
-
 
 
 class CountingEnv(gym.Env):
@@ -37,12 +37,12 @@ class CountingEnv(gym.Env):
 
 
 def test_reward_sum_and_actions_in_order():
-    env = ChunkStepWrapper(CountingEnv(), chunk_size=4)
+    env = ChunkStepWrapper(CountingEnv(), n_action_steps=4)
     assert env.action_space.shape == (8,)
     env.reset(seed=0)
     chunk = np.arange(8, dtype=np.float32) / 10
     obs, reward, terminated, truncated, info = env.step(chunk)
-    assert reward == 1 + 2 + 3 + 4 and info["env_reward"] == 10 and info["baseline_penalty"] == 0
+    assert reward == 1 + 2 + 3 + 4 and info["env_reward"] == 10 and "baseline_penalty" not in info
     assert info["chunk_steps"] == 4 and obs[0] == 4 and not terminated
     np.testing.assert_allclose(np.stack(env.unwrapped.actions), chunk.reshape(4, 2))
     assert info["forces"] == [1.0, 2.0, 3.0, 4.0] and info["max_force"] == 4.0
@@ -52,7 +52,7 @@ def test_reward_sum_and_actions_in_order():
 
 
 def test_early_stop_inside_chunk():
-    env = ChunkStepWrapper(CountingEnv(end=6), chunk_size=4)
+    env = ChunkStepWrapper(CountingEnv(end=6), n_action_steps=4)
     env.reset(seed=0)
     env.step(np.zeros(8))
     _, reward, terminated, _, info = env.step(np.zeros(8))
@@ -60,27 +60,16 @@ def test_early_stop_inside_chunk():
     assert env.unwrapped.render_observations  # restored after an early stop
 
 
-def test_metal_touch_chunk_info_and_baseline_penalty(state_ckpt):
-    env = ChunkStepWrapper(gym.make("MetalTouch-Contour-v0", **STATE_ONLY), chunk_size=8, baseline=str(state_ckpt))
+def test_metal_touch_chunk_info():
+    env = ChunkStepWrapper(gym.make("MetalTouch-Contour-v0", **STATE_ONLY), n_action_steps=8)
     obs, _ = env.reset(seed=0)
-    mu_base = env.baseline_chunk(obs)
-    assert mu_base.shape == (48,)
-    obs, reward, _, _, info = env.step(mu_base)  # executing the baseline's own chunk: penalty 0
-    assert info["baseline_penalty"] == pytest.approx(0.0, abs=1e-10) and reward == pytest.approx(info["env_reward"])
+    _, reward, _, _, info = env.step(np.tile(obs["observation.state"], 8))  # hold the start pose
+    assert reward == info["env_reward"] and info["chunk_steps"] == 8
     assert len(info["forces"]) == 8 and {"regions_touched", "n_regions_touched", "is_success"} <= set(info)
-    delta = np.full(48, 0.01)
-    _, reward, _, _, info = env.step(env.baseline_chunk(obs) + delta)
-    assert info["baseline_penalty"] == pytest.approx(2.0 * 48 * 1e-4, rel=1e-3)  # β2·‖a − μ_base‖²
-    assert reward == pytest.approx(info["env_reward"] - info["baseline_penalty"])
     env.close()
 
 
-def test_bad_inputs_are_clear_errors(tmp_path, state_ckpt):
-    make = lambda **kw: gym.make("MetalTouch-Contour-v0", **kw)  # noqa: E731
-    wide = make_tiny_checkpoint(tmp_path / "wide", **STATE_ONLY, action_dim=7)
-    with pytest.raises(ValueError, match="action size is 7"):
-        ChunkStepWrapper(make(**STATE_ONLY), 8, baseline=str(wide))
-    with pytest.raises(ValueError, match="exceeds the checkpoint's chunk_size=10"):
-        ChunkStepWrapper(make(**STATE_ONLY), 12, baseline=str(state_ckpt))
-    with pytest.raises(ValueError, match="observation.environment_state"):
-        ChunkStepWrapper(make(cameras=()), 8, baseline=str(state_ckpt))
+def test_old_chunk_size_keyword_is_c_with_a_deprecation_warning():
+    with pytest.warns(DeprecationWarning, match="n_action_steps"):
+        env = ChunkStepWrapper(CountingEnv(), chunk_size=3)
+    assert env.n_action_steps == 3 and env.action_space.shape == (6,)

@@ -75,7 +75,7 @@ def make_tiny_checkpoint(out_dir: str | Path, seed: int = 0, **config_kwargs) ->
     return out_dir
 
 
-def tiny_zoo_yaml(env_id: str = "MetalTouch-Contour-v0", chunk_size: int = 4, env_kwargs: dict | None = None,
+def tiny_zoo_yaml(env_id: str = "MetalTouch-Contour-v0", n_action_steps: int = 4, env_kwargs: dict | None = None,
                   **hyperparams) -> str:
     """A zoo-style YAML file with one tiny PAC-ACT section (state-only env unless ``env_kwargs``).
 
@@ -83,7 +83,8 @@ def tiny_zoo_yaml(env_id: str = "MetalTouch-Contour-v0", chunk_size: int = 4, en
     """
     section = {
         "n_envs": 2, "n_timesteps": 16, "policy": "ACTPolicy", "n_steps": 4, "batch_size": 8, "n_epochs": 1,
-        "learning_rate": "lin_1e-4", "env_wrapper": [{"pacact_sb3.ChunkStepWrapper": {"chunk_size": chunk_size}}],
+        "learning_rate": "lin_1e-4",
+        "env_wrapper": [{"pacact_sb3.ChunkStepWrapper": {"n_action_steps": n_action_steps}}],
         "env_kwargs": {"cameras": [], "environment_state": True} if env_kwargs is None else env_kwargs,
         **hyperparams,
     }
