@@ -129,6 +129,69 @@ def test_expert_succeeds(state_env):
         assert np.isfinite(peak) and peak > 0.1  # the held nut and the contacts load the wrist sensor
 
 
+def _expert_episode(env, seed: int) -> list[tuple[float, dict]]:
+    """(reward, info) of every step of one seeded expert episode."""
+    env = gym.wrappers.TimeLimit(env, max_episode_steps=500)
+    expert = SquareAssemblyExpert(env, variability=1.0, seed=seed)
+    obs, _ = env.reset(seed=seed)
+    expert.reset()
+    steps = []
+    for _ in range(500):
+        obs, reward, terminated, truncated, info = env.step(expert.act(obs))
+        steps.append((reward, info))
+        if terminated or truncated:
+            break
+    return steps
+
+
+def test_shaped_reward_pays_each_stage_once(state_env):
+    from pacact_envs.square_assembly import STAGE_NAMES, SquareRewardConfig
+
+    sparse = _expert_episode(state_env, seed=3)
+    # Sparse mode is robosuite's own reward: 0 on every step, 1 at success; no reward terms.
+    assert [r for r, _ in sparse[:-1]] == [0.0] * (len(sparse) - 1) and sparse[-1][0] == pytest.approx(1.0)
+    assert all("reward_terms" not in info for _, info in sparse)
+
+    config = SquareRewardConfig(stage_bonus=(1.0, 2.0, 4.0, 8.0), success_bonus=16.0, time_coef=0.01)
+    env = SquareAssemblyEnv(cameras=(), reward_mode="shaped", reward_config=config)
+    try:
+        shaped = _expert_episode(env, seed=3)
+    finally:
+        env.close()
+    assert len(shaped) == len(sparse)  # the reward does not change the episode
+    bonus_steps = [t for t, (_, info) in enumerate(shaped) if info["reward_terms"]["stage_bonus"] != 0]
+    progress = [info["n_regions_touched"] for _, info in shaped]
+    # Each stage pays its own bonus once, on the step it is first reached (stages stay reached afterwards).
+    paid = sum(info["reward_terms"]["stage_bonus"] for _, info in shaped)
+    assert paid == pytest.approx(sum(config.stage_bonus))
+    first = [progress.index(k) for k in range(1, len(STAGE_NAMES) + 1)]
+    assert sorted(set(first)) == bonus_steps
+    assert sum(info["reward_terms"]["success"] for _, info in shaped) == pytest.approx(16.0)
+    for reward, info in shaped:
+        assert reward == pytest.approx(sum(info["reward_terms"].values()))
+        assert info["reward_terms"]["p_time"] == pytest.approx(-0.01)
+        assert info["reward_terms"]["p_force"] == (-config.force_coef if info["f_total"] > 60 else 0.0)
+        assert info["reward_terms"]["p_soft_force"] == (-config.soft_force_coef if info["f_total"] > 30 else 0.0)
+
+
+def test_shaped_reward_config():
+    from pacact_envs.square_assembly import SquareRewardConfig
+
+    config = SquareRewardConfig.make({"success_bonus": 3.0, "stage_bonus": [0, 1, 1, 1]})
+    assert config.stage_bonus == (0.0, 1.0, 1.0, 1.0) and config.success_bonus == 3.0
+    terms = config.terms(np.array([False, True, True, False]), success=False, f_total=70.0)
+    assert terms["stage_bonus"] == 2.0 and terms["success"] == 0.0
+    assert terms["p_soft_force"] == -config.soft_force_coef and terms["p_force"] == -config.force_coef
+    with pytest.raises(ValueError, match="unknown reward_config"):
+        SquareRewardConfig.make({"touch_reward": 1.0})
+    with pytest.raises(ValueError, match="stage_bonus needs 4"):
+        SquareRewardConfig(stage_bonus=(1.0, 1.0))
+    with pytest.raises(ValueError, match="reward_mode"):
+        SquareAssemblyEnv(cameras=(), reward_mode="dense")
+    with pytest.raises(ValueError, match="reward_shaping"):
+        SquareAssemblyEnv(cameras=(), reward_mode="shaped", reward_shaping=True)
+
+
 def test_expert_needs_reset(state_env):
     with pytest.raises(RuntimeError, match="reset"):
         SquareAssemblyExpert(state_env).act()

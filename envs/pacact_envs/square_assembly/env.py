@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import logging
 import weakref
+from dataclasses import dataclass, fields
 from typing import Any
 
 import gymnasium as gym
@@ -70,6 +71,67 @@ _QUIET_PREFIXES = (
 )
 
 
+REWARD_MODES = ("sparse", "shaped")
+
+
+@dataclass(frozen=True)
+class SquareRewardConfig:
+    """Coefficients of the shaped Square reward (``reward_mode="shaped"``). Not from the paper, which gives no
+    Square reward; in the spirit of Metal Touch's r_touch (a one-time bonus per progress made) with penalties on
+    what the force-safety tables count. Per control step::
+
+        r_t = sum of stage_bonus[i] over the stages first reached at t     (grasped, lifted, aligned, inserted)
+            + success_bonus                       at success (the step robosuite's _check_success() holds)
+            - soft_force_coef                     if f_total > soft_force_limit  (the tables' "> 30 N" readings)
+            - force_coef                          if f_total > force_limit       (the tables' "> 60 N" readings)
+            - time_coef
+
+    Stages never go back within an episode (``info["stages_reached"]``), so each bonus is paid at most once:
+    hovering, re-grasping or wiggling at the peg earns nothing after the first time.
+    """
+
+    stage_bonus: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)  # grasped, lifted, aligned, inserted
+    success_bonus: float = 5.0  # on top of the "inserted" stage bonus (the same step)
+    soft_force_limit: float = 30.0  # N
+    soft_force_coef: float = 0.05  # per step above soft_force_limit
+    force_limit: float = 60.0  # N (Metal Touch's threshold; the paper gives none for Square)
+    force_coef: float = 0.5  # per step above force_limit (on top of the soft penalty)
+    time_coef: float = 0.0  # per control step
+
+    def __post_init__(self) -> None:
+        bonus = tuple(float(b) for b in self.stage_bonus)
+        if len(bonus) != len(STAGE_NAMES):
+            raise ValueError(f"stage_bonus needs {len(STAGE_NAMES)} values ({', '.join(STAGE_NAMES)}), got {bonus}")
+        object.__setattr__(self, "stage_bonus", bonus)
+        if not 0 < self.soft_force_limit <= self.force_limit:
+            raise ValueError(
+                f"need 0 < soft_force_limit <= force_limit, got {self.soft_force_limit}, {self.force_limit}"
+            )
+
+    @classmethod
+    def make(cls, config: SquareRewardConfig | dict | None) -> SquareRewardConfig:
+        """The config itself, one built from a dict of its fields, or the defaults (None)."""
+        if config is None or isinstance(config, cls):
+            return config or cls()
+        if not isinstance(config, dict):
+            raise ValueError(f"reward_config must be a SquareRewardConfig or a dict, got {type(config).__name__}")
+        unknown = set(config) - {f.name for f in fields(cls)}
+        if unknown:
+            known = [f.name for f in fields(cls)]
+            raise ValueError(f"unknown reward_config field(s) {sorted(unknown)}; known: {known}")
+        return cls(**config)
+
+    def terms(self, new_stages: np.ndarray, success: bool, f_total: float) -> dict[str, float]:
+        """The reward's terms for one step (their sum is the reward)."""
+        return {
+            "stage_bonus": float(np.dot(self.stage_bonus, new_stages)),
+            "success": self.success_bonus if success else 0.0,
+            "p_soft_force": -self.soft_force_coef if f_total > self.soft_force_limit else 0.0,
+            "p_force": -self.force_coef if f_total > self.force_limit else 0.0,
+            "p_time": -self.time_coef,
+        }
+
+
 def _quiet_robosuite() -> None:
     """Drop robosuite's irrelevant start-up log lines (its logger, before robosuite is first imported)."""
     logger = logging.getLogger("robosuite_logs")
@@ -107,7 +169,13 @@ class SquareAssemblyEnv(gym.Env):
     :param visual_meshes: draw the Panda arm and its mount with robosuite's detailed visual meshes (~30 ms per
         84 px frame in software rendering) instead of their collision meshes in grey (~6 ms); the gripper, nut,
         pegs and table always use their visual geoms.
-    :param reward_shaping: robosuite's staged dense reward instead of its sparse success reward.
+    :param reward_mode: ``"sparse"`` (default): robosuite's own reward (its sparse success reward, 1 at success,
+        or with ``reward_shaping`` its staged dense one); ``"shaped"``: one-time stage bonuses, a success bonus and
+        force penalties (:class:`SquareRewardConfig`, not from the paper).
+    :param reward_config: coefficients of the shaped reward: a :class:`SquareRewardConfig` or a dict of its fields.
+    :param reward_shaping: robosuite's staged dense reward instead of its sparse success reward (``"sparse"``
+        mode only). It pays every step for reaching towards and hovering over the nut and peg, so a policy can
+        collect it without finishing.
     :param render_mode: ``"rgb_array"``: :meth:`render` returns the agentview camera.
     :param render_size: side in pixels of the frames :meth:`render` returns.
     :param initialization_noise: robosuite's joint noise at reset (``"default"``: Gaussian, 0.02 rad).
@@ -122,6 +190,8 @@ class SquareAssemblyEnv(gym.Env):
         environment_state: bool = False,
         visual_meshes: bool = False,
         reward_shaping: bool = False,
+        reward_mode: str = "sparse",
+        reward_config: SquareRewardConfig | dict | None = None,
         render_mode: str | None = None,
         render_size: int = 256,
         initialization_noise: str | dict | None = "default",
@@ -139,6 +209,12 @@ class SquareAssemblyEnv(gym.Env):
                 raise ValueError(f"{name} must be an integer in [16, 1024] pixels, got {size!r}")
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        if reward_mode not in REWARD_MODES:
+            raise ValueError(f"reward_mode must be one of {REWARD_MODES}, got {reward_mode!r}")
+        if reward_mode == "shaped" and reward_shaping:
+            raise ValueError("reward_shaping (robosuite's staged reward) applies to reward_mode='sparse' only")
+        self.reward_mode = reward_mode
+        self.reward_config = SquareRewardConfig.make(reward_config)
         self.image_size = int(image_size)
         self.render_size = int(render_size)
         self.render_mode = render_mode
@@ -247,8 +323,13 @@ class SquareAssemblyEnv(gym.Env):
         self._rs_obs, reward, _, _ = self._env.step(np.clip(action, -1.0, 1.0))
         self._steps += 1
         unstable = any(self.data.warning[warning].number > 0 for warning in _INSTABILITY_WARNINGS)
+        before = self.stages.copy()
         success = self._update_stages()
         info = self._info(unstable=unstable, invalid=False)
+        if self.reward_mode == "shaped":
+            terms = self.reward_config.terms(self.stages & ~before, success, info["f_total"])
+            info["reward_terms"] = terms
+            reward = sum(terms.values())
         obs = self._observation(render=self.render_observations)
         return obs, float(reward), success and not unstable, unstable, info
 
