@@ -294,7 +294,8 @@ def test_zoo_square_sections_parse():
     assert paper.wrapper_specs == [("pacact_sb3.ChunkStepWrapper", {"chunk_size": 8})]
     assert paper.algo_kwargs["learning_rate"](1.0) == pytest.approx(1e-6) and paper.algo_kwargs["n_epochs"] == 8
     cpu = build_run(configs / "pac_ppo_cpu.yml", ENV_ID, algo_cls=PACPPO)
-    assert cpu.env_kwargs == {"cameras": [], "environment_state": True} and cpu.n_envs < 16
+    assert cpu.env_kwargs == {"cameras": [], "environment_state": True, "reward_mode": "shaped"} and cpu.n_envs < 16
+    assert cpu.algo_kwargs["normalize_values"] and cpu.algo_kwargs["cut_short"] == "executed"
     for run in (paper, cpu):
         assert run.policy_kwargs["log_std_init"] == -3.0  # paper: delta actions
         assert run.algo_kwargs["beta1"] == 3.0 and run.algo_kwargs["beta2"] == 2.0

@@ -51,9 +51,11 @@ MetalTouch-Cross-v0:
 
 # Square Assembly (robosuite NutAssemblySquare, OSC delta actions at 20 Hz, 500-step horizon), state-only:
 # pairs with `pacact pretrain --preset square_cpu` on a dataset recorded with cameras=() and the nut pose.
+# Measured figures: README, "Square Assembly"; results/SquareAssembly-v0/.
 SquareAssembly-v0:
   n_envs: 4                       # paper 16: 2 cores
-  n_timesteps: !!float 1e4        # 1e4 chunks x 8 = 8e4 control steps (paper budget ~3.2e5): ~15 min on 2 cores
+  n_timesteps: !!float 6e3        # 6e3 chunks x 8 = 4.8e4 control steps (paper budget ~3.2e5): what 3 seeds fit
+                                  # in 2 hours of 2 shared cores (~30 min per seed at ~25 ms per control step)
   policy: 'ACTPolicy'
   n_steps: 64                     # 64 chunks: ~one 500-step episode per env per rollout
   batch_size: 32                  # paper
@@ -62,14 +64,21 @@ SquareAssembly-v0:
   gae_lambda: 0.95                # paper
   clip_range: 0.2                 # paper
   ent_coef: 0.001                 # paper
-  learning_rate: !!float 1e-6     # paper (critic 10x: policy_kwargs critic_lr_scale)
+  learning_rate: !!float 2e-6     # paper 1e-6: Metal Touch's measured cpu value (1e-6 moved the policy too little
+                                  # in 1.2e4 chunks there); not A/B-tested on Square (critic 10x: critic_lr_scale)
   beta1: 3.0                      # paper
   beta2: 2.0                      # paper
   env_wrapper:
     - pacact_sb3.ChunkStepWrapper:
         chunk_size: 8             # paper; unlike Metal Touch, executing 8 of the square_cpu policy's c0 = 10
-                                  # cost nothing (untrained model, deterministic: 11/50 vs BC 5/50, measured)
-  env_kwargs:                     # robosuite's sparse success reward (its staged dense reward pays for hovering)
+                                  # costs nothing (it replans more often: 11/50 vs BC 5/50, measured)
+  env_kwargs:
     cameras: []                   # state-only variant: eef pose + gripper, and the nut's pose
     environment_state: true
+    reward_mode: shaped           # not in the paper (it gives no Square reward): one-time stage bonuses 1 each
+                                  # (grasped, lifted, aligned, inserted), success +5, -0.05 / -0.5 per step above
+                                  # 30 / 60 N (SquareRewardConfig). robosuite's sparse reward gave about one success
+                                  # per rollout and no measurable gain (24% vs 22% before training, README)
+  normalize_values: true          # not in the paper: Metal Touch's critic fix (standardised value targets)
+  cut_short: executed             # the chunk-level MDP's meaning (the default)
   policy_kwargs: "dict(log_std_init=-3.0, critic_lr_scale=10.0)"  # paper: log sigma -3.0 for delta actions
