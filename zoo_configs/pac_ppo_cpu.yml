@@ -76,7 +76,7 @@ SquareAssembly-v0:
     cameras: []                   # state-only variant: eef pose + gripper, and the nut's pose
     environment_state: true
     reward_mode: shaped           # not in the paper (it gives no Square reward): one-time stage bonuses 1 each
-                                  # (grasped, lifted, aligned, inserted), success +5, -0.05 / -0.5 per step above
+                                  # (grasped, lifted, aligned, inserted), success +5, -0.01 / -0.1 per step above
                                   # 30 / 60 N (SquareRewardConfig). robosuite's sparse reward gave about one success
                                   # per rollout and no measurable gain (24% vs 22% before training, README)
   normalize_values: true          # not in the paper: Metal Touch's critic fix (standardised value targets)

@@ -87,15 +87,17 @@ class SquareRewardConfig:
             - time_coef
 
     Stages never go back within an episode (``info["stages_reached"]``), so each bonus is paid at most once:
-    hovering, re-grasping or wiggling at the peg earns nothing after the first time.
+    hovering, re-grasping or wiggling at the peg earns nothing after the first time. The force penalties are
+    sized to the bonuses (at most 9 per episode): with 0.05 / 0.5 the square_cpu BC policy's stochastic episodes
+    returned -20 to -60 (it presses the nut or table above 60 N in ~half its episodes), penalties 5x all bonuses.
     """
 
     stage_bonus: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)  # grasped, lifted, aligned, inserted
     success_bonus: float = 5.0  # on top of the "inserted" stage bonus (the same step)
     soft_force_limit: float = 30.0  # N
-    soft_force_coef: float = 0.05  # per step above soft_force_limit
+    soft_force_coef: float = 0.01  # per step above soft_force_limit
     force_limit: float = 60.0  # N (Metal Touch's threshold; the paper gives none for Square)
-    force_coef: float = 0.5  # per step above force_limit (on top of the soft penalty)
+    force_coef: float = 0.1  # per step above force_limit (on top of the soft penalty)
     time_coef: float = 0.0  # per control step
 
     def __post_init__(self) -> None:
