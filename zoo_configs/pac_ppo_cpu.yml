@@ -54,8 +54,8 @@ MetalTouch-Cross-v0:
 # Measured figures: README, "Square Assembly"; results/SquareAssembly-v0/.
 SquareAssembly-v0:
   n_envs: 4                       # paper 16: 2 cores
-  n_timesteps: !!float 6e3        # 6e3 chunks x 8 = 4.8e4 control steps (paper budget ~3.2e5): what 3 seeds fit
-                                  # in 2 hours of 2 shared cores (~30 min per seed at ~25 ms per control step)
+  n_timesteps: !!float 4e3        # 4e3 chunks x 8 = 3.2e4 control steps (paper budget ~3.2e5): what 3 seeds and
+                                  # their 150-episode tests fit in 2 hours of 2 shared cores (~17 min per seed)
   policy: 'ACTPolicy'
   n_steps: 64                     # 64 chunks: ~one 500-step episode per env per rollout
   batch_size: 32                  # paper
