@@ -296,8 +296,9 @@ def test_zoo_square_sections_parse():
     cpu = build_run(configs / "pac_ppo_cpu.yml", ENV_ID, algo_cls=PACPPO)
     assert cpu.env_kwargs == {"cameras": [], "environment_state": True, "reward_mode": "shaped"} and cpu.n_envs < 16
     assert cpu.algo_kwargs["normalize_values"] and cpu.algo_kwargs["cut_short"] == "executed"
+    assert paper.policy_kwargs["log_std_init"] == -3.0  # paper: delta actions, in action units
+    assert cpu.policy_kwargs["log_std_init"] == -2.5 and cpu.policy_kwargs["noise_space"] == "normalized"
     for run in (paper, cpu):
-        assert run.policy_kwargs["log_std_init"] == -3.0  # paper: delta actions
         assert run.algo_kwargs["beta1"] == 3.0 and run.algo_kwargs["beta2"] == 2.0
     env = cpu.env_wrapper(gym.make(ENV_ID, **cpu.env_kwargs))
     assert isinstance(env, ChunkStepWrapper) and env.action_space.shape == (7 * env.chunk_size,)

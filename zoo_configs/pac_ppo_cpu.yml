@@ -81,4 +81,9 @@ SquareAssembly-v0:
                                   # per rollout and no measurable gain (24% vs 22% before training, README)
   normalize_values: true          # not in the paper: Metal Touch's critic fix (standardised value targets)
   cut_short: executed             # the chunk-level MDP's meaning (the default)
-  policy_kwargs: "dict(log_std_init=-3.0, critic_lr_scale=10.0)"  # paper: log sigma -3.0 for delta actions
+  # sigma in the checkpoint's normalised action units (x the demonstrations' action std per dimension), not the
+  # paper's log sigma -3.0 in action units: the rotation deltas' demonstrated std is 0.018 / 0.048 / 0.25, so
+  # sigma 0.05 put 2.8x / 1.0x / 0.2x their spread of noise on them; measured with it (seeds 22, 32, 4096 chunks):
+  # stochastic rollouts succeeded 4.6% / 0% against the deterministic BC's 10% on validation. Normalised -2.5
+  # (Metal Touch's) gives sigma 0.029 on the position deltas and <= 0.02 on the rotations
+  policy_kwargs: "dict(log_std_init=-2.5, noise_space='normalized', critic_lr_scale=10.0)"

@@ -106,7 +106,7 @@ def plot_forces(results: list[EvaluationResult], out_dir: Path) -> list[Path]:
 
 
 def plot_learning_curves(histories: dict[int, np.ndarray], bc_success: float, path: Path, title: str = "",
-                         threshold: float = 0.95) -> Path:
+                         threshold: float = 0.95, ylabel: str = "validation success (%)") -> Path:
     """The paper's convergence figure: validation success against chunk steps for each training seed, their
     mean ± std band, BC as a dashed line and the 95% threshold.
 
@@ -128,7 +128,7 @@ def plot_learning_curves(histories: dict[int, np.ndarray], bc_success: float, pa
         ax.fill_between(steps[0], mean - std, mean + std, color="k", alpha=0.15, label="± std")
     ax.axhline(100 * bc_success, color="tab:gray", ls="--", label="ACT (BC)")
     ax.axhline(100 * threshold, color="tab:red", ls=":", label=f"{threshold:.0%}")
-    ax.set(xlabel="chunk steps", ylabel="validation success (%)", ylim=(0, 102), title=title)
+    ax.set(xlabel="chunk steps", ylabel=ylabel, ylim=(0, 102), title=title)
     ax.legend(loc="lower right", fontsize=8)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.tight_layout()
