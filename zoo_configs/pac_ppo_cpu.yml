@@ -64,8 +64,9 @@ SquareAssembly-v0:
   gae_lambda: 0.95                # paper
   clip_range: 0.2                 # paper
   ent_coef: 0.001                 # paper
-  learning_rate: !!float 2e-6     # paper 1e-6: Metal Touch's measured cpu value (1e-6 moved the policy too little
-                                  # in 1.2e4 chunks there); not A/B-tested on Square (critic 10x: critic_lr_scale)
+  learning_rate: !!float 1e-6     # paper (critic 10x: critic_lr_scale). Metal Touch's cpu 2e-6 with the sigma below
+                                  # moved the policy too far here (seed 22, 2048 chunks: approx KL up to 0.96, clip
+                                  # fraction 0.37-0.48, the rollouts' mean return falling from 4.7 to 0.1)
   beta1: 3.0                      # paper
   beta2: 2.0                      # paper
   env_wrapper:
