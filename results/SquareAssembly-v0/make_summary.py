@@ -19,12 +19,13 @@ import json
 from pathlib import Path
 
 import numpy as np
+from pacact_envs import SQUARE_ASSEMBLY_ID
 
 from pacact_sb3.demo import FINAL_WINDOW, final_window
 from pacact_sb3.evaluation.report import plot_learning_curves, provenance, write_report
 from pacact_sb3.evaluation.rollout import EvaluationResult
 
-ENV_ID = "SquareAssembly-v0"
+ENV_ID = SQUARE_ASSEMBLY_ID
 
 
 def rollout_history(run: Path) -> np.ndarray:

@@ -36,7 +36,7 @@ import numpy as np
 from gymnasium import spaces
 
 from .. import SQUARE_EPISODE_STEPS as EPISODE_STEPS  # default horizon (the registered max_episode_steps)
-from ..info import env_features, step_info
+from ..info import SAFETY_FORCE, env_features, step_info
 from ..physics import clear_instability, contact_wrench, was_unstable
 from ..rendering import make_renderer
 
@@ -92,7 +92,7 @@ class SquareRewardConfig:
     success_bonus: float = 5.0  # on top of the "inserted" stage bonus (the same step)
     soft_force_limit: float = 30.0  # N
     soft_force_coef: float = 0.01  # per step above soft_force_limit
-    force_limit: float = 60.0  # N (Metal Touch's threshold; the paper gives none for Square)
+    force_limit: float = SAFETY_FORCE  # N (Metal Touch's 60 N threshold; the paper gives none for Square)
     force_coef: float = 0.1  # per step above force_limit (on top of the soft penalty)
     time_coef: float = 0.0  # per control step
 
