@@ -472,7 +472,8 @@ def _train(
     policy.train()
     window: dict[str, list[float]] = {}
     logged: dict[str, float] = {}
-    bar = tqdm(total=cfg.steps, initial=step, desc=f"pretrain ACT ({cfg.name})", unit="step", disable=not progress)
+    kind = type(policy).__name__.removesuffix("Policy")  # ACT, Diffusion
+    bar = tqdm(total=cfg.steps, initial=step, desc=f"pretrain {kind} ({cfg.name})", unit="step", disable=not progress)
     start = time.perf_counter()
     try:
         while step < cfg.steps:
@@ -488,7 +489,7 @@ def _train(
             step += 1
             bar.update(1)
 
-            for key, value in {"loss": loss.item(), "grad_norm": grad_norm.item(), **loss_dict}.items():
+            for key, value in {"loss": loss.item(), "grad_norm": grad_norm.item(), **(loss_dict or {})}.items():
                 window.setdefault(key, []).append(float(value))
             if step % cfg.log_freq == 0 or step == cfg.steps:
                 means = {key: sum(values) / len(values) for key, values in window.items()}

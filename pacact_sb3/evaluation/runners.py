@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import gymnasium as gym
@@ -56,6 +57,31 @@ class LeRobotACTRunner:
         return action.squeeze(0).cpu().numpy().astype(np.float32), decided
 
 
+class LeRobotDiffusionRunner(LeRobotACTRunner):
+    """Runs a LeRobot ``DiffusionPolicy`` checkpoint like :class:`LeRobotACTRunner`: its processors, its own
+    observation history and action queue (``select_action``); a decision is a call that denoised a new chunk.
+    Needs LeRobot's ``diffusion`` extra (``diffusers``)."""
+
+    def __init__(self, path: str | Path, name: str | None = None, device: str = "cpu") -> None:
+        from lerobot.policies.diffusion.modeling_diffusion import DiffusionPolicy
+        from lerobot.policies.factory import make_pre_post_processors
+
+        self.path = resolve_checkpoint(path)
+        self.policy = DiffusionPolicy.from_pretrained(self.path, local_files_only=True).to(device).eval()
+        self.preprocessor, self.postprocessor = make_pre_post_processors(
+            self.policy.config, pretrained_path=str(self.path),
+            preprocessor_overrides={"device_processor": {"device": device}})
+        self.name = name or Path(path).name
+        self.device = device
+
+    def act(self, observation: dict[str, np.ndarray]) -> tuple[np.ndarray, bool]:
+        decided = len(self.policy._queues["action"]) == 0
+        with torch.inference_mode():
+            batch = self.preprocessor(observation_to_batch(observation, device=self.device))
+            action = self.postprocessor(self.policy.select_action(batch))
+        return action.squeeze(0).cpu().numpy().astype(np.float32), decided
+
+
 class SB3Runner:
     """Runs a PACPPO (or plain PPO-loaded) chunk model deterministically: one forward per c control steps, the
     predicted c·d_a chunk queued and executed action by action (the policy mean, no exploration noise).
@@ -102,13 +128,15 @@ class SB3Runner:
 
 
 def load_runner(path: str | Path, device: str = "cpu", name: str | None = None) -> LeRobotACTRunner | SB3Runner:
-    """A runner for a LeRobot ACT checkpoint folder (or ``lerobot-train`` output), a PAC-ACT (SB3) ``.zip`` or an
-    exported ``.onnx`` actor."""
+    """A runner for a LeRobot ACT or Diffusion Policy checkpoint folder (or ``lerobot-train`` output), a PAC-ACT
+    (SB3) ``.zip`` or an exported ``.onnx`` actor."""
     path = Path(path)
     if not path.exists():
         raise FileNotFoundError(f"no policy at {path}")
     if path.is_dir():
-        return LeRobotACTRunner(path, name=name, device=device)
+        kind = json.loads((resolve_checkpoint(path) / "config.json").read_text()).get("type")
+        runner = LeRobotDiffusionRunner if kind == "diffusion" else LeRobotACTRunner
+        return runner(path, name=name, device=device)
     if path.suffix == ".zip":
         return SB3Runner(path, name=name, device=device)
     if path.suffix == ".onnx":

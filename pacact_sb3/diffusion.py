@@ -1,0 +1,200 @@
+"""Behaviour cloning of LeRobot's own ``DiffusionPolicy`` (the paper's Diffusion Policy baseline).
+
+The same one-process ``lerobot-train`` loop as :mod:`pacact_sb3.pretrain` (``make_policy``, the dataset's
+statistics, the policy's optimizer preset, ``EpisodeAwareSampler``, LeRobot's training-state files), on the same
+datasets; the checkpoint is a standard LeRobot folder that ``pacact eval`` runs with the rollout code of ACT
+(:class:`~pacact_sb3.evaluation.runners.LeRobotDiffusionRunner`). LeRobot's cosine LR schedule is not applied
+(the ACT loop has none): the learning rate is constant.
+
+Needs LeRobot's ``diffusion`` extra (the ``diffusers`` package, for the DDPM/DDIM noise schedulers).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+
+from pacact_envs.recording import RENDERING_FILE
+
+from .lerobot_bridge import (
+    check_dataset_folder,
+    check_replaceable,
+    policy_features_from_dataset,
+    rendering_settings,
+    save_act_checkpoint,
+)
+from .pretrain import _train, training_dir
+
+MISSING_EXTRA = "LeRobot's DiffusionPolicy needs the diffusers package: pip install 'lerobot[diffusion]'"
+
+
+@dataclass(frozen=True)
+class DiffusionPreset:
+    """Every hyperparameter of one Diffusion Policy run (LeRobot ``DiffusionConfig`` fields + the loop's).
+
+    :param name: preset name.
+    :param images: use the dataset's cameras as inputs.
+    :param environment_state: use ``observation.environment_state`` as an input.
+    :param steps: optimizer steps.
+    :param batch_size: samples per step.
+    :param lr: Adam learning rate (LeRobot: 1e-4).
+    :param grad_clip_norm: gradient-norm clip (LeRobot's Adam preset: 10).
+    :param n_obs_steps: observations the policy is conditioned on.
+    :param horizon: actions denoised per decision.
+    :param n_action_steps: actions executed per decision.
+    :param down_dims: U-Net widths (LeRobot: 512, 1024, 2048).
+    :param kernel_size: U-Net convolution kernel.
+    :param n_groups: group-norm groups.
+    :param diffusion_step_embed_dim: timestep embedding size.
+    :param noise_scheduler_type: ``"DDPM"`` or ``"DDIM"``.
+    :param num_train_timesteps: diffusion steps of training.
+    :param num_inference_steps: denoising steps per decision (None: ``num_train_timesteps``).
+    :param crop_shape: image crop (None: the full image).
+    :param num_workers: DataLoader worker processes.
+    :param cache_items: keep every dataset item in memory after its first read (small datasets).
+    :param log_freq: steps between loss logs.
+    :param save_freq: steps between resumable training checkpoints.
+    """
+
+    name: str
+    images: bool
+    environment_state: bool
+    steps: int
+    batch_size: int = 64
+    lr: float = 1e-4
+    grad_clip_norm: float = 10.0
+    n_obs_steps: int = 2
+    horizon: int = 16
+    n_action_steps: int = 8
+    down_dims: tuple[int, ...] = (512, 1024, 2048)
+    kernel_size: int = 5
+    n_groups: int = 8
+    diffusion_step_embed_dim: int = 128
+    noise_scheduler_type: str = "DDPM"
+    num_train_timesteps: int = 100
+    num_inference_steps: int | None = None
+    crop_shape: tuple[int, int] | None = None
+    num_workers: int = 0
+    cache_items: bool = False
+    log_freq: int = 100
+    save_freq: int = 5_000
+
+    def diffusion_config(self, input_features: dict, output_features: dict, device: str = "cpu"):
+        """LeRobot ``DiffusionConfig`` of this preset for the given features."""
+        from lerobot.configs.types import NormalizationMode
+        from lerobot.policies.diffusion.configuration_diffusion import DiffusionConfig
+
+        config = DiffusionConfig(
+            device=device, input_features=dict(input_features), output_features=dict(output_features),
+            n_obs_steps=self.n_obs_steps, horizon=self.horizon, n_action_steps=self.n_action_steps,
+            down_dims=self.down_dims, kernel_size=self.kernel_size, n_groups=self.n_groups,
+            diffusion_step_embed_dim=self.diffusion_step_embed_dim, noise_scheduler_type=self.noise_scheduler_type,
+            num_train_timesteps=self.num_train_timesteps, num_inference_steps=self.num_inference_steps,
+            crop_shape=self.crop_shape, pretrained_backbone_weights=None,  # no download at construction
+            optimizer_lr=self.lr,
+        )
+        config.normalization_mapping = {**config.normalization_mapping, "ENV": NormalizationMode.MIN_MAX}
+        return config
+
+
+DIFFUSION_PRESETS: dict[str, DiffusionPreset] = {
+    # Paper: 800 demonstrations, 200k steps, the two cameras; LeRobot's DiffusionPolicy defaults otherwise
+    # (U-Net 512-1024-2048, DDPM 100 steps, horizon 16, 8 executed actions). A GPU job.
+    "paper": DiffusionPreset(name="paper", images=True, environment_state=False, steps=200_000, crop_shape=None,
+                             num_workers=4, log_freq=200, save_freq=20_000),
+    # 2 CPU cores: state-only inputs (as the cpu ACT preset), a small U-Net (64-128-256, ~4M parameters) and DDIM
+    # with 10 denoising steps at inference. Not trained here: diffusers is not installed in this venv.
+    "cpu": DiffusionPreset(name="cpu", images=False, environment_state=True, steps=3_000, down_dims=(64, 128, 256),
+                           diffusion_step_embed_dim=32, noise_scheduler_type="DDIM", num_inference_steps=10,
+                           cache_items=True, log_freq=50, save_freq=500),
+    # Tests: a few steps of a tiny U-Net.
+    "tiny": DiffusionPreset(name="tiny", images=False, environment_state=True, steps=2, batch_size=4, horizon=8,
+                            n_action_steps=4, down_dims=(16, 32), n_groups=4, diffusion_step_embed_dim=8,
+                            noise_scheduler_type="DDIM", num_train_timesteps=10, num_inference_steps=2,
+                            cache_items=True, log_freq=1, save_freq=1_000),
+}
+
+
+def diffusion_available() -> bool:
+    """Whether LeRobot's ``diffusion`` extra (``diffusers``) is installed."""
+    from lerobot.utils.import_utils import _diffusers_available
+
+    return bool(_diffusers_available)
+
+
+def get_diffusion_preset(preset: str | DiffusionPreset) -> DiffusionPreset:
+    """A preset by name (or the preset itself).
+
+    :raises ValueError: on an unknown name.
+    """
+    if isinstance(preset, DiffusionPreset):
+        return preset
+    if preset not in DIFFUSION_PRESETS:
+        raise ValueError(f"unknown diffusion preset {preset!r}; known: {sorted(DIFFUSION_PRESETS)}")
+    return DIFFUSION_PRESETS[preset]
+
+
+def pretrain_diffusion(
+    dataset_root: str | os.PathLike,
+    out_dir: str | os.PathLike,
+    preset: str | DiffusionPreset = "cpu",
+    steps: int | None = None,
+    seed: int = 0,
+    device: str = "cpu",
+    resume: bool = True,
+    progress: bool = True,
+) -> Path:
+    """Train LeRobot's ``DiffusionPolicy`` by behaviour cloning on a local LeRobotDataset; write a checkpoint.
+
+    :param dataset_root: LeRobotDataset folder (e.g. from ``pacact collect``).
+    :param out_dir: checkpoint directory to create.
+    :param preset: ``"paper"``, ``"cpu"``, ``"tiny"`` or a :class:`DiffusionPreset`.
+    :param steps: override of the preset's steps.
+    :param seed: seed of initialisation and data order.
+    :param device: torch device.
+    :param resume: continue from the newest training checkpoint of this ``out_dir`` if there is one.
+    :param progress: show a tqdm progress bar.
+    :return: ``out_dir``.
+    :raises ImportError: without the ``diffusers`` package.
+    :raises FileExistsError: if ``out_dir`` exists.
+    """
+    if not diffusion_available():
+        raise ImportError(MISSING_EXTRA)
+    from lerobot.datasets.factory import resolve_delta_timestamps
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset, LeRobotDatasetMetadata
+    from lerobot.policies.diffusion.modeling_diffusion import DiffusionPolicy
+    from lerobot.policies.factory import make_policy, make_pre_post_processors
+    from lerobot.utils.random_utils import set_seed
+
+    cfg = get_diffusion_preset(preset)
+    cfg = replace(cfg, steps=steps) if steps is not None else cfg
+    dataset_root, out_dir = Path(dataset_root).absolute(), Path(out_dir).absolute()
+    check_dataset_folder(dataset_root)
+    if out_dir.exists():
+        raise FileExistsError(f"{out_dir} already exists")
+    check_replaceable(out_dir)
+    train_dir = training_dir(out_dir)
+    last = train_dir / "checkpoints" / "last"
+    resume = resume and last.exists()
+    repo_id = f"local/{dataset_root.name}"
+    meta = LeRobotDatasetMetadata(repo_id, root=dataset_root)
+    if resume:
+        policy = DiffusionPolicy.from_pretrained(last / "pretrained_model", local_files_only=True)
+        config = policy.config
+        pre, post = make_pre_post_processors(config, pretrained_path=str(last / "pretrained_model"))
+    else:
+        inputs, outputs = policy_features_from_dataset(meta.features, images=cfg.images,
+                                                       environment_state=cfg.environment_state)
+        set_seed(seed)
+        config = cfg.diffusion_config(inputs, outputs, device=device)
+        policy = make_policy(config, ds_meta=meta)
+        pre, post = make_pre_post_processors(config, dataset_stats=meta.stats)
+    dataset = LeRobotDataset(repo_id, root=dataset_root, delta_timestamps=resolve_delta_timestamps(config, meta),
+                             video_backend="pyav", return_uint8=True)
+    _train(policy, (pre, post), dataset, cfg, train_dir, last if resume else None, seed, None, progress)
+    info = {"preset": asdict(cfg), "dataset": str(dataset_root), "episodes": dataset.num_episodes,
+            "steps": cfg.steps, "parameters": sum(p.numel() for p in policy.parameters())}
+    return save_act_checkpoint(policy, pre, post, out_dir, extra_files={
+        "pretrain_info.json": json.dumps(info, indent=2), RENDERING_FILE: json.dumps(rendering_settings(dataset_root))})
