@@ -69,6 +69,13 @@ def _collect(args: argparse.Namespace) -> int:
 def _pretrain(args: argparse.Namespace) -> int:
     from .pretrain import pretrain
 
+    if args.policy == "diffusion":
+        from .diffusion import pretrain_diffusion
+
+        out = pretrain_diffusion(args.dataset, args.out, preset=args.preset, steps=args.steps, seed=args.seed,
+                                 device=args.device, resume=args.resume)
+        print(f"checkpoint written to {out}")
+        return 0
     out = pretrain(
         dataset_root=args.dataset,
         out_dir=args.out,
@@ -166,6 +173,15 @@ def _demo(args: argparse.Namespace) -> int:
     return 0
 
 
+def _reproduce(args: argparse.Namespace) -> int:
+    from .reproduce import reproduce
+
+    for report in reproduce(args.experiment, args.budget, args.out, envs=tuple(args.env) if args.env else None,
+                            results_dir=args.results):
+        print(f"report: {report}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="pacact", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -214,7 +230,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     pre.add_argument("--dataset", required=True, help="LeRobotDataset folder written by `pacact collect`")
     pre.add_argument("--out", required=True, help="checkpoint folder to write (LeRobot format)")
-    pre.add_argument("--preset", default="cpu", help="paper | cpu | cpu_k20 | square_cpu | tiny")
+    pre.add_argument("--policy", choices=("act", "diffusion"), default="act",
+                     help="LeRobot policy type (diffusion: LeRobot's DiffusionPolicy, needs lerobot[diffusion])")
+    pre.add_argument("--preset", default="cpu",
+                     help="act: paper | cpu | cpu_k20 | square_cpu | tiny; diffusion: paper | cpu | tiny")
     pre.add_argument("--repo-id", default=None, help="the dataset's repo_id (default: read from the folder)")
     pre.add_argument("--steps", type=int, default=None, help="override the preset's training steps")
     pre.add_argument("--resume", action="store_true", help="continue an interrupted run from its last checkpoint")
@@ -325,6 +344,27 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--validation-episodes", type=int, default=defaults.validation_episodes,
                       help="deterministic episodes per validation evaluation (seed 1000)")
     demo.set_defaults(func=_demo)
+
+    rep = sub.add_parser(
+        "reproduce",
+        help="the paper's experiments at a tiny, cpu or paper budget, resumable, results with provenance",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog=(
+            "examples:\n  pacact reproduce latency --budget cpu --out runs/reproduce --results results/reproduce\n"
+            "  pacact reproduce data_scaling --budget cpu --env MetalTouch-Contour-v0 --out runs/reproduce\n"
+            "  pacact reproduce all --budget paper --out runs/paper      # GPU\n"
+            "Rerun the same command to resume: finished stages are skipped (results_dir/README.md: figures)."
+        ),
+    )
+    rep.add_argument("experiment", choices=("success", "latency", "data_scaling", "before_after", "ablations",
+                                            "sparse_reward", "all"))
+    rep.add_argument("--budget", default="cpu", choices=("tiny", "cpu", "paper"),
+                     help="tiny: seconds (tests); cpu: 2 cores; paper: the paper's scale (GPU)")
+    rep.add_argument("--out", default="runs/reproduce", help="run folder (datasets, checkpoints, runs, reports)")
+    rep.add_argument("--results", default=None, metavar="DIR", help="also copy each report to DIR/<experiment>/")
+    rep.add_argument("--env", nargs="+", default=None,
+                     help="only these tasks (success, before_after, data_scaling)")
+    rep.set_defaults(func=_reproduce)
     return parser
 
 

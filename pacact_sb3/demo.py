@@ -54,6 +54,7 @@ class DemoConfig:
     pacact_seeds: tuple[int, ...] = (22, 32, 42)  # the paper's training seeds; one process each, at once
     eval_episodes: int = 50  # per evaluation seed
     eval_seeds: tuple[int, ...] = (22, 32, 42)  # paper's seeds: the same 3 x 50 deterministic episodes for all
+    eval_max_steps: int | None = None  # step limit of test and validation episodes; None: the env's (Metal Touch 600)
     validation_freq: int = 1000  # chunk steps between validation evaluations (seed 1000, disjoint from eval_seeds)
     validation_episodes: int = 50
     checkpoint_freq: int = 2000  # chunk steps between resumable checkpoints (~90 MB each)
@@ -78,8 +79,9 @@ def _evaluate_one(args: tuple) -> dict:
     from .evaluation.rollout import evaluate
     from .evaluation.runners import SB3Runner
 
-    path, name, env_id, seeds, episodes = args
-    return evaluate(SB3Runner(path, name=name), env_id, seeds=seeds, episodes=episodes, progress=False).to_dict()
+    path, name, env_id, seeds, episodes, max_steps = args
+    return evaluate(SB3Runner(path, name=name), env_id, seeds=seeds, episodes=episodes, max_steps=max_steps,
+                    progress=False).to_dict()
 
 
 def _pool(workers: int) -> ProcessPoolExecutor:
@@ -221,23 +223,24 @@ def run_demo(out: str | Path = "runs/demo", config: DemoConfig | None = None, zo
     dataset, act_dir = out / "dataset", out / "act"
     demonstrations = cfg.demonstrations or preset.episodes
     zoo_run = build_run(zoo_config, cfg.env_id, algo_cls=PACPPO)
-    progress_state = bool(zoo_run.env_kwargs.get("progress_state", False))  # the zoo section's observation
+    env_kwargs = zoo_run.env_kwargs  # the zoo section's observation and rendering
     stage("collect", dataset.exists(), lambda: print(record_dataset(
         cfg.env_id, demonstrations, dataset, seed=cfg.seed, variability=cfg.expert_variability,
         environment_state=preset.environment_state, cameras=None if preset.images else (),
-        progress_state=progress_state)))
+        progress_state=bool(env_kwargs.get("progress_state", False)), image_size=env_kwargs.get("image_size", 96),
+        visual_meshes=bool(env_kwargs.get("visual_meshes", False)))))
     stage("pretrain", act_dir.exists(), lambda: pretrain(
         dataset, act_dir, preset=cfg.pretrain_preset, steps=cfg.pretrain_steps, resume=True, seed=cfg.seed,
         log_dir=out / "act_tb"))
     stage("evaluate BC", (out / "eval_bc.json").exists(), lambda: (out / "eval_bc.json").write_text(json.dumps(
         evaluate(LeRobotACTRunner(act_dir, name="ACT (BC)"), cfg.env_id, seeds=list(cfg.eval_seeds),
-                 episodes=cfg.eval_episodes, progress=progress).to_dict())))
+                 episodes=cfg.eval_episodes, max_steps=cfg.eval_max_steps, progress=progress).to_dict())))
 
     run_dirs = {seed: out / "logs" / "pac_ppo" / f"{cfg.env_id}_s{seed}" for seed in cfg.pacact_seeds}
     total = int(cfg.pacact_timesteps or zoo_run.n_timesteps)
     train_kwargs = dict(env_id=cfg.env_id, conf=zoo_config, pretrained=act_dir, log_folder=out / "logs",
                         n_timesteps=total, save_freq=cfg.checkpoint_freq, eval_freq=cfg.validation_freq,
-                        eval_episodes=cfg.validation_episodes)
+                        eval_episodes=cfg.validation_episodes, eval_max_steps=cfg.eval_max_steps)
     stage("PAC-ACT training", all((d / "final_model.zip").exists() for d in run_dirs.values()),
           lambda: train_seeds(run_dirs, train_kwargs, total, progress))
 
@@ -250,7 +253,7 @@ def run_demo(out: str | Path = "runs/demo", config: DemoConfig | None = None, zo
     def evaluate_seeds() -> None:
         models = [(kind, seed) for kind in ("final", "best") for seed in run_dirs]
         jobs = [(str(run_dirs[seed] / f"{kind}_model.zip"), f"PAC-ACT s{seed} {kind}", cfg.env_id,
-                 list(cfg.eval_seeds), cfg.eval_episodes) for kind, seed in models]
+                 list(cfg.eval_seeds), cfg.eval_episodes, cfg.eval_max_steps) for kind, seed in models]
         with _pool(min(len(jobs), 3)) as pool:
             for (kind, seed), result in zip(models, pool.map(_evaluate_one, jobs), strict=True):
                 (out / f"eval_{kind}_s{seed}.json").write_text(json.dumps(result))

@@ -1,0 +1,84 @@
+"""Resumable stages and result files of ``pacact reproduce``."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import time
+from collections.abc import Callable
+from dataclasses import asdict
+from pathlib import Path
+from typing import Any
+
+from .budgets import Budget
+
+
+class Stages:
+    """Named stages of one experiment, each skipped when its outputs exist; wall times in ``timings.json``.
+
+    A stage's work writes its outputs last (checkpoints and datasets through a temporary folder), so an
+    interrupted stage reruns and a finished one is never redone.
+
+    :param out: the experiment's folder.
+    :param tag: printed before each stage's line.
+    """
+
+    def __init__(self, out: Path, tag: str) -> None:
+        self.out, self.tag = out, tag
+        out.mkdir(parents=True, exist_ok=True)
+        self.file = out / "timings.json"
+        self.seconds: dict[str, float] = json.loads(self.file.read_text()) if self.file.exists() else {}
+
+    def run(self, name: str, outputs: Path | list[Path], work: Callable[[], Any]) -> None:
+        """Run ``work`` unless every path of ``outputs`` exists.
+
+        :param name: stage name (the key of its wall time).
+        :param outputs: what the stage writes.
+        :param work: the stage.
+        """
+        outputs = [outputs] if isinstance(outputs, Path) else outputs
+        if all(path.exists() for path in outputs):
+            print(f"[{self.tag}] {name}: already done, skipped")
+            return
+        print(f"[{self.tag}] {name} ...")
+        start = time.perf_counter()
+        work()
+        self.seconds[name] = round(time.perf_counter() - start, 1)
+        self.file.write_text(json.dumps(self.seconds, indent=2))
+        print(f"[{self.tag}] {name}: {self.seconds[name]:.0f} s")
+
+
+def write_result(path: Path, payload: dict, budget: Budget, stages: Stages) -> Path:
+    """Write a result JSON with how it was made: command, git commit, machine, date, the budget's settings and the
+    wall time of every stage behind it."""
+    from ..evaluation.report import provenance
+
+    def plain(value: Any) -> Any:
+        return value if isinstance(value, int | float | str | bool | type(None) | list | dict | tuple) else repr(value)
+
+    settings = {key: plain(value) if not isinstance(value, dict) else {k: plain(v) for k, v in value.items()}
+                for key, value in asdict(budget).items()}
+    payload = {**payload, "budget": budget.name, "budget_settings": settings,
+               "stage_seconds": dict(stages.seconds), "wall_seconds": round(sum(stages.seconds.values()), 1),
+               **provenance()}
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(payload, indent=2, default=str))
+    return path
+
+
+def atomic_dir(final: Path, make: Callable[[Path], Any]) -> None:
+    """Run ``make(tmp)`` on a temporary sibling of ``final`` and rename it to ``final`` once complete."""
+    tmp = final.with_name(f".{final.name}.tmp")
+    shutil.rmtree(tmp, ignore_errors=True)
+    tmp.parent.mkdir(parents=True, exist_ok=True)
+    make(tmp)
+    tmp.rename(final)
+
+
+def copy_results(src: Path, target: Path) -> None:
+    """Copy the small result files (markdown, JSON, PNG) of ``src`` to ``target``, keeping sub-folders."""
+    for path in src.rglob("*"):
+        if path.is_file() and path.suffix in (".md", ".json", ".png") and path.name != "timings.json":
+            dest = target / path.relative_to(src)
+            dest.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(path, dest)
