@@ -59,6 +59,7 @@ class DemoConfig:
     validation_episodes: int = 50
     checkpoint_freq: int = 2000  # chunk steps between resumable checkpoints (~90 MB each)
     seed: int = 0  # demonstrations and pretraining
+    parallel: bool = True  # seeds and test evaluations in worker processes; False: one after the other, here
 
 
 def _train_one(kwargs: dict) -> str:
@@ -242,7 +243,8 @@ def run_demo(out: str | Path = "runs/demo", config: DemoConfig | None = None, zo
                         n_timesteps=total, save_freq=cfg.checkpoint_freq, eval_freq=cfg.validation_freq,
                         eval_episodes=cfg.validation_episodes, eval_max_steps=cfg.eval_max_steps)
     stage("PAC-ACT training", all((d / "final_model.zip").exists() for d in run_dirs.values()),
-          lambda: train_seeds(run_dirs, train_kwargs, total, progress))
+          lambda: train_seeds(run_dirs, train_kwargs, total, progress) if cfg.parallel
+          else [_train_one({**train_kwargs, "seed": seed}) for seed in run_dirs])
 
     def export() -> None:
         for seed, run_dir in run_dirs.items():
@@ -254,9 +256,13 @@ def run_demo(out: str | Path = "runs/demo", config: DemoConfig | None = None, zo
         models = [(kind, seed) for kind in ("final", "best") for seed in run_dirs]
         jobs = [(str(run_dirs[seed] / f"{kind}_model.zip"), f"PAC-ACT s{seed} {kind}", cfg.env_id,
                  list(cfg.eval_seeds), cfg.eval_episodes, cfg.eval_max_steps) for kind, seed in models]
-        with _pool(min(len(jobs), 3)) as pool:
-            for (kind, seed), result in zip(models, pool.map(_evaluate_one, jobs), strict=True):
-                (out / f"eval_{kind}_s{seed}.json").write_text(json.dumps(result))
+        if cfg.parallel:
+            with _pool(min(len(jobs), 3)) as pool:
+                results = list(pool.map(_evaluate_one, jobs))
+        else:
+            results = [_evaluate_one(job) for job in jobs]
+        for (kind, seed), result in zip(models, results, strict=True):
+            (out / f"eval_{kind}_s{seed}.json").write_text(json.dumps(result))
 
     stage("evaluate PAC-ACT", all((out / f"eval_{kind}_s{seed}.json").exists()
                                   for kind in ("final", "best") for seed in run_dirs), evaluate_seeds)

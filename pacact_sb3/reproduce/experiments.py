@@ -34,7 +34,8 @@ def _zoo(budget: Budget) -> Path:
     return packaged_config(budget.zoo_config)
 
 
-def _zoo_run(budget: Budget, env_id: str):
+def zoo_run(budget: Budget, env_id: str):
+    """The budget zoo file's section of ``env_id`` (rl-zoo3 preprocessed)."""
     from ..pac_ppo import PACPPO
     from ..zoo import build_run
 
@@ -78,7 +79,7 @@ def behaviour_cloning(stages: Stages, folder: Path, env_id: str, preset, budget:
     if dataset is None:
         episodes = demonstrations or budget.demonstrations or preset.episodes
         dataset = collect(stages, f"collect {env_id}", folder / "dataset", env_id, episodes,
-                          _zoo_run(budget, env_id).env_kwargs, preset.images, preset.environment_state)
+                          zoo_run(budget, env_id).env_kwargs, preset.images, preset.environment_state)
     act = folder / f"act_s{seed}"
     stages.run(f"pretrain {env_id} {folder.name} s{seed}", act, lambda: pretrain(
         dataset, act, preset=preset, steps=budget.pretrain_steps, resume=True, seed=seed, progress=progress))
@@ -91,7 +92,7 @@ def _train_variants(stages: Stages, runs: dict[str, Path], budget: Budget, env_i
     """PAC-ACT runs of several variants (zoo overrides ``params[name]``), every seed; their run folders."""
     from ..train import train
 
-    total = int(timesteps or _zoo_run(budget, env_id).n_timesteps)
+    total = int(timesteps or zoo_run(budget, env_id).n_timesteps)
     folders = {}
     for name, log_folder in runs.items():
         run_dirs = {seed: log_folder / "pac_ppo" / f"{env_id}_s{seed}" for seed in seeds}
@@ -118,16 +119,20 @@ def _window(history: np.ndarray, n: int) -> float:
 
 
 # ------------------------------------------------------------------------------------------ 1 and 4: per task
+def demo_config(budget: Budget, env_id: str) -> DemoConfig:
+    """The ``pacact demo`` settings of one task at this budget."""
+    return DemoConfig(env_id=env_id, demonstrations=budget.demonstrations, pretrain_preset=budget.preset(env_id),
+                      pretrain_steps=budget.pretrain_steps, pacact_timesteps=budget.pacact_timesteps,
+                      pacact_seeds=budget.train_seeds, eval_episodes=budget.eval_episodes,
+                      eval_seeds=budget.eval_seeds, validation_freq=budget.validation_freq,
+                      validation_episodes=budget.validation_episodes, checkpoint_freq=budget.checkpoint_freq,
+                      eval_max_steps=budget.eval_max_steps, parallel=budget.parallel_seeds)
+
+
 def _task(budget: Budget, out: Path, env_id: str, progress: bool) -> Path:
     """The ``pacact demo`` pipeline of one task at this budget (shared by success and before/after)."""
     folder = out / "tasks" / env_id
-    config = DemoConfig(env_id=env_id, demonstrations=budget.demonstrations, pretrain_preset=budget.preset(env_id),
-                        pretrain_steps=budget.pretrain_steps, pacact_timesteps=budget.pacact_timesteps,
-                        pacact_seeds=budget.train_seeds, eval_episodes=budget.eval_episodes,
-                        eval_seeds=budget.eval_seeds, validation_freq=budget.validation_freq,
-                        validation_episodes=budget.validation_episodes, checkpoint_freq=budget.checkpoint_freq,
-                        eval_max_steps=budget.eval_max_steps)
-    run_demo(folder, config, zoo_config=_zoo(budget), progress=progress)
+    run_demo(folder, demo_config(budget, env_id), zoo_config=_zoo(budget), progress=progress)
     return folder
 
 
@@ -151,6 +156,7 @@ def success(budget: Budget, out: Path, envs: tuple[str, ...], progress: bool = T
 
     stages = Stages(out / "success", "success")
     rows: dict[str, dict] = {}
+    demo_seconds: dict[str, float] = {}  # the tasks' demo stages
     for env_id in envs:
         folder = _task(budget, out, env_id, progress)
         summary = _read(folder / "report" / "summary.json")
@@ -161,12 +167,12 @@ def success(budget: Budget, out: Path, envs: tuple[str, ...], progress: bool = T
             "PAC-ACT": {"mean": summary["final_success_mean"], "std": summary["final_success_std"],
                         "per_seed": summary["final_success"]},
             "episodes": summary["episodes"],
-            "stage_seconds": summary["stage_seconds"],
         }
+        demo_seconds.update({f"{env_id}: {k}": v for k, v in summary["stage_seconds"].items()})
     report = out / "success" / "report"
     missing = None if all(r["Diffusion Policy"] is not None for r in rows.values()) else MISSING_EXTRA
     write_result(report / "success.json", {"experiment": "success", "tasks": rows, "diffusion_missing": missing,
-                                           "pi05": "left out: needs a ~44 GB GPU"}, budget, stages)
+                                           "pi05": "left out: needs a ~44 GB GPU"}, budget, stages, demo_seconds)
 
     def cell(value) -> str:
         if value is None:
@@ -193,15 +199,18 @@ def before_after(budget: Budget, out: Path, envs: tuple[str, ...], progress: boo
 
     stages = Stages(out / "before_after", "before_after")
     report = out / "before_after" / "report"
-    tables = {}
+    tables, demo_seconds = {}, {}
     for env_id in envs:
         folder = _task(budget, out, env_id, progress)
+        seconds = _read(folder / "report" / "summary.json")["stage_seconds"]
+        demo_seconds.update({f"{env_id}: {k}": v for k, v in seconds.items()})
         names = ["eval_bc.json", "eval_diffusion.json", *(f"eval_final_s{s}.json" for s in budget.train_seeds)]
         results = [EvaluationResult.from_dict(_read(folder / n)) for n in names if (folder / n).exists()]
         write_report(results, report / env_id, notes=f"Budget {budget.name}: BC and PAC-ACT's final models.")
         (report / env_id / "results.json").unlink()  # per-episode lists: in the run folder, not in the results
         tables[env_id] = {r.policy: r.summary() for r in results}
-    write_result(report / "before_after.json", {"experiment": "before_after", "tasks": tables}, budget, stages)
+    write_result(report / "before_after.json", {"experiment": "before_after", "tasks": tables}, budget, stages,
+                 demo_seconds)
     return report
 
 
@@ -267,7 +276,7 @@ def data_scaling(budget: Budget, out: Path, envs: tuple[str, ...], progress: boo
     points: dict[str, dict[int, dict[int, float]]] = {}
     for env_id in envs:
         preset = budget.preset(env_id)
-        env_kwargs = _zoo_run(budget, env_id).env_kwargs
+        env_kwargs = zoo_run(budget, env_id).env_kwargs
         points[env_id] = {}
         for n in budget.scaling_demonstrations:
             task = folder / env_id / f"n{n}"
@@ -319,7 +328,7 @@ def ablations(budget: Budget, out: Path, progress: bool = True) -> Path:
     stages = Stages(folder, "ablations")
     env_id = budget.ablation_task
     act = behaviour_cloning(stages, folder / "bc", env_id, budget.ablation_preset, budget, progress=progress)
-    policy_kwargs = _zoo_run(budget, env_id).policy_kwargs
+    policy_kwargs = zoo_run(budget, env_id).policy_kwargs
     params = {name: {"policy_kwargs": {**policy_kwargs, **options}} for name, options in ABLATION_VARIANTS.items()}
     runs = {name: folder / "runs" / str(i) for i, name in enumerate(ABLATION_VARIANTS)}
     folders = _train_variants(stages, runs, budget, env_id, act, params, budget.ablation_seeds,
@@ -362,7 +371,7 @@ def sparse_reward(budget: Budget, out: Path, progress: bool = True) -> Path:
     stages = Stages(folder, "sparse_reward")
     env_id = budget.ablation_task
     act = behaviour_cloning(stages, folder / "bc", env_id, budget.preset(env_id), budget, progress=progress)
-    env_kwargs = {**_zoo_run(budget, env_id).env_kwargs, "reward_mode": "sparse"}
+    env_kwargs = {**zoo_run(budget, env_id).env_kwargs, "reward_mode": "sparse"}
     names = {f"β1 = {beta:g}": beta for beta in budget.sparse_beta1}
     params = {name: {"beta1": beta, "env_kwargs": env_kwargs} for name, beta in names.items()}
     runs = {name: folder / "runs" / f"beta1_{beta:g}" for name, beta in names.items()}

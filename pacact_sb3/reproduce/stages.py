@@ -48,9 +48,10 @@ class Stages:
         print(f"[{self.tag}] {name}: {self.seconds[name]:.0f} s")
 
 
-def write_result(path: Path, payload: dict, budget: Budget, stages: Stages) -> Path:
+def write_result(path: Path, payload: dict, budget: Budget, stages: Stages,
+                 upstream: dict[str, float] | None = None) -> Path:
     """Write a result JSON with how it was made: command, git commit, machine, date, the budget's settings and the
-    wall time of every stage behind it."""
+    wall time of every stage behind it (``upstream``: stages timed elsewhere, e.g. a task's demo run)."""
     from ..evaluation.report import provenance
 
     def plain(value: Any) -> Any:
@@ -58,8 +59,9 @@ def write_result(path: Path, payload: dict, budget: Budget, stages: Stages) -> P
 
     settings = {key: plain(value) if not isinstance(value, dict) else {k: plain(v) for k, v in value.items()}
                 for key, value in asdict(budget).items()}
+    seconds = {**(upstream or {}), **stages.seconds}
     payload = {**payload, "budget": budget.name, "budget_settings": settings,
-               "stage_seconds": dict(stages.seconds), "wall_seconds": round(sum(stages.seconds.values()), 1),
+               "stage_seconds": seconds, "wall_seconds": round(sum(seconds.values()), 1),
                **provenance()}
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(payload, indent=2, default=str))

@@ -1,0 +1,168 @@
+"""`pacact reproduce`: every experiment end to end at the tiny budget, resumption, and the paper budget's settings."""
+
+import json
+import re
+
+import numpy as np
+import pytest
+import torch
+
+import pacact_sb3  # noqa: F401
+from pacact_sb3.cli import main
+from pacact_sb3.diffusion import diffusion_available
+from pacact_sb3.reproduce import EXPERIMENTS, get_budget, reproduce
+from pacact_sb3.reproduce.budgets import CONTOUR, TINY
+from pacact_sb3.reproduce.experiments import ABLATION_VARIANTS, demo_config, zoo_run
+from pacact_sb3.reproduce.plots import moving_average
+from pacact_sb3.reproduce.trajectory import uniform_by_arc_length
+
+torch.set_num_threads(1)
+PROVENANCE = {"command", "commit", "machine", "date", "budget", "budget_settings", "stage_seconds", "wall_seconds"}
+STAGE_STARTED = re.compile(r"^\[\w+\] .* \.\.\.$", re.M)  # "[stage tag] name ..." : a stage that ran
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory, offline):
+    root = tmp_path_factory.mktemp("reproduce")
+    assert main(["reproduce", "all", "--budget", "tiny", "--out", str(root / "run"),
+                 "--results", str(root / "results")]) == 0
+    return root
+
+
+def _result(root, experiment: str) -> dict:
+    data = json.loads((root / "results" / experiment / f"{experiment}.json").read_text())
+    assert PROVENANCE <= set(data) and data["budget"] == "tiny" and data["experiment"] == experiment
+    assert data["commit"] and data["machine"]["cpu_cores"] >= 1 and data["wall_seconds"] > 0
+    return data
+
+
+def test_every_experiment_writes_its_report(tiny_run):
+    assert sorted(p.name for p in (tiny_run / "results").iterdir()) == sorted(EXPERIMENTS)
+    for experiment in EXPERIMENTS:
+        _result(tiny_run, experiment)
+    for md in (tiny_run / "results").rglob("*.md"):
+        assert md.read_text().startswith("#")
+    assert not list((tiny_run / "results").rglob("*.safetensors"))  # no checkpoints among the results
+
+
+def test_success_table_has_every_method(tiny_run):
+    data = _result(tiny_run, "success")
+    row = data["tasks"][CONTOUR]
+    assert row["episodes"] == TINY.eval_episodes * len(TINY.eval_seeds)
+    assert 0 <= row["ACT (BC)"] <= 1 and set(row["PAC-ACT"]) == {"mean", "std", "per_seed"}
+    assert set(row["PAC-ACT"]["per_seed"]) == {str(s) for s in TINY.train_seeds}
+    assert (row["Diffusion Policy"] is None) == (not diffusion_available())
+    text = (tiny_run / "results" / "success" / "success.md").read_text()
+    assert "Diffusion Policy" in text and "π0.5 left out" in text
+
+
+def test_before_after_compares_bc_with_the_final_models(tiny_run):
+    data = _result(tiny_run, "before_after")
+    policies = data["tasks"][CONTOUR]
+    assert {"ACT (BC)", "PAC-ACT s0 final"} <= set(policies)
+    assert all(p["episodes"] == 2 and "share_episodes_over_60N" in p for p in policies.values())
+    folder = tiny_run / "results" / "before_after" / CONTOUR
+    assert {"report.md", "force_distribution.png", "force_safe_success.png"} <= {p.name for p in folder.iterdir()}
+
+
+def test_latency_rows(tiny_run):
+    rows = _result(tiny_run, "latency")["rows"]
+    assert {"ACT (LeRobot, + processors)", "PAC-ACT actor", "PAC-ACT actor + critic loaded"} <= set(rows)
+    assert ("Diffusion Policy (LeRobot)" in rows) == diffusion_available()
+    for row in rows.values():
+        assert row["decisions"] == TINY.latency_decisions and row["latency_p99_ms"] >= row["latency_mean_ms"] > 0
+        assert row["peak_rss_mb"] > 0 and row["parameters"] > 0
+    assert rows["PAC-ACT actor + critic loaded"]["parameters"] > rows["PAC-ACT actor"]["parameters"]
+
+
+def test_data_scaling_points(tiny_run):
+    data = _result(tiny_run, "data_scaling")
+    by_n = data["success"][CONTOUR]
+    assert sorted(map(int, by_n)) == list(TINY.scaling_demonstrations)
+    assert all(set(p["per_seed"]) == {str(s) for s in TINY.scaling_seeds} for p in by_n.values())
+    assert data["episodes"] == 2 and (tiny_run / "results" / "data_scaling" / "data_scaling.png").exists()
+    assert json.loads((tiny_run / "run" / "data_scaling" / CONTOUR / "n2" / "dataset" / "meta" / "info.json")
+                      .read_text())["total_episodes"] == 2
+
+
+def test_ablations_variants_and_parameter_counts(tiny_run):
+    data = _result(tiny_run, "ablations")
+    variants = data["variants"]
+    assert list(variants) == list(ABLATION_VARIANTS)
+    for v in variants.values():
+        assert set(v["final_window"]) == {str(s) for s in TINY.ablation_seeds}
+        assert all(len(h) == 3 for h in v["validation"].values())  # steps 0, 8, 16
+    params = {name: v["parameters"] for name, v in variants.items()}
+    ours = params["encoder-value critic (ours)"]
+    assert params["flat-decoder critic"]["critic"] > ours["critic"]  # keeps the decoder
+    assert params["CVAE-retained actor"]["actor"] > ours["actor"]  # keeps the CVAE encoder
+    assert (tiny_run / "results" / "ablations" / "ablations.png").exists()
+
+
+def test_sparse_reward_variants(tiny_run):
+    data = _result(tiny_run, "sparse_reward")
+    assert data["reward_mode"] == "sparse"
+    assert [v["beta1"] for v in data["variants"].values()] == [3.0, 0.0]
+    run_dir = tiny_run / "run" / "sparse_reward" / "runs" / "beta1_0" / "pac_ppo" / f"{CONTOUR}_s0"
+    assert "reward_mode: sparse" in (run_dir / "config.yml").read_text()
+    for v in data["variants"].values():
+        assert len(v["trajectory"]["xy"]) == 100 and v["trajectory"]["steps"] <= TINY.eval_max_steps
+        assert set(v) >= {"rollout_success", "cumulative_success", "final_window_mean", "validation"}
+    assert (tiny_run / "results" / "sparse_reward" / "sparse_reward.png").exists()
+
+
+def test_rerun_skips_every_finished_stage(tiny_run, capsys):
+    capsys.readouterr()
+    reproduce("all", "tiny", tiny_run / "run", progress=False)
+    out = capsys.readouterr().out
+    assert not STAGE_STARTED.findall(out), STAGE_STARTED.findall(out)
+    assert out.count("already done, skipped") >= 20
+
+
+def test_paper_budget_is_the_papers_scale():
+    paper = get_budget("paper")
+    config = demo_config(paper, CONTOUR)  # what `pacact reproduce success --budget paper` runs
+    preset = paper.preset(CONTOUR)
+    assert (config.demonstrations, preset.steps, preset.images, preset.use_vae) == (800, 200_000, True, True)
+    assert config.pacact_seeds == config.eval_seeds == (22, 32, 42) and config.eval_episodes == 50
+    run = zoo_run(paper, CONTOUR)
+    chunk = dict(run.wrapper_specs)["pacact_sb3.ChunkStepWrapper"]["chunk_size"]
+    assert run.n_envs == 16 and run.n_timesteps * chunk == 320_000
+    assert run.env_kwargs["cameras"] == ["front", "wrist"] and run.env_kwargs["image_size"] == 512
+    assert paper.ablation_timesteps * chunk == 154_000 and paper.final_window == 20 and paper.smoothing == 10
+    assert paper.scaling_demonstrations == (50, 100, 200, 400, 800) and paper.latency_image_size == 512
+    for name in ("cpu", "tiny"):
+        get_budget(name)
+    with pytest.raises(ValueError, match="unknown budget"):
+        get_budget("gpu")
+    with pytest.raises(ValueError, match="unknown experiment"):
+        reproduce("tables", "tiny", "unused")
+
+
+def test_uniform_by_arc_length_and_moving_average():
+    points = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 3.0]])  # length 4
+    resampled = uniform_by_arc_length(points, 5)
+    assert np.allclose(resampled, [[0, 0], [1, 0], [1, 1], [1, 2], [1, 3]])
+    assert np.allclose(moving_average(np.array([1.0, 3.0, 5.0, 7.0]), 2), [1, 2, 4, 6])
+
+
+@pytest.mark.skipif(diffusion_available(), reason="diffusers is installed")
+def test_diffusion_without_the_extra_says_what_to_install(tmp_path):
+    from pacact_sb3.diffusion import pretrain_diffusion
+
+    with pytest.raises(ImportError, match=r"lerobot\[diffusion\]"):
+        pretrain_diffusion(tmp_path / "dataset", tmp_path / "dp", preset="tiny")
+
+
+@pytest.mark.skipif(not diffusion_available(), reason="LeRobot's diffusion extra (diffusers) is not installed")
+def test_diffusion_policy_trains_and_evaluates_like_act(tiny_run, tmp_path):
+    from pacact_sb3.diffusion import pretrain_diffusion
+    from pacact_sb3.evaluation.rollout import evaluate
+    from pacact_sb3.evaluation.runners import LeRobotDiffusionRunner, load_runner
+
+    dataset = tiny_run / "run" / "tasks" / CONTOUR / "dataset"
+    checkpoint = pretrain_diffusion(dataset, tmp_path / "dp", preset="tiny", progress=False)
+    runner = load_runner(checkpoint)
+    assert isinstance(runner, LeRobotDiffusionRunner)
+    result = evaluate(runner, CONTOUR, seeds=[42], episodes=1, max_steps=20, progress=False)
+    assert len(result.episodes) == 1 and result.summary()["decisions"] >= 1
