@@ -309,14 +309,28 @@ def data_scaling(budget: Budget, out: Path, envs: tuple[str, ...], progress: boo
 
 
 # ------------------------------------------------------------------------------------------- 5: ablations
-def parameter_counts(model_zip: Path) -> dict[str, int]:
-    """Parameters of a PAC-ACT model's actor, critic and both (what trains: the frozen baseline is not counted)."""
-    from ..evaluation.runners import SB3Runner
+def parameter_counts(checkpoint: Path, env_id: str, env_kwargs: dict, chunk_size: int) -> dict[str, dict[str, int]]:
+    """Actor and critic parameters of every ablation variant built on an ACT ``checkpoint`` (what PAC-ACT trains;
+    the frozen baseline is not counted)."""
+    import gymnasium as gym
 
-    policy = SB3Runner(model_zip).model.policy
-    actor = sum(p.numel() for p in policy.actor.parameters())
-    critic = sum(p.numel() for p in policy.critic.parameters())
-    return {"actor": actor, "critic": critic, "actor_critic": actor + critic}
+    from ..policies import ACTActorCriticPolicy
+    from ..wrappers import ChunkStepWrapper
+
+    env = ChunkStepWrapper(gym.make(env_id, **env_kwargs), chunk_size=chunk_size)
+    counts = {}
+    for name, options in ABLATION_VARIANTS.items():
+        policy = ACTActorCriticPolicy(env.observation_space, env.action_space, lambda _: 1e-6,
+                                      pretrained_path=checkpoint, chunk_size=chunk_size, **options)
+        actor, critic = (sum(p.numel() for p in module.parameters()) for module in (policy.actor, policy.critic))
+        counts[name] = {"actor": actor, "critic": critic, "actor_critic": actor + critic}
+    env.close()
+    return counts
+
+
+def chunk_size(run) -> int:
+    """c of a zoo section (its ChunkStepWrapper)."""
+    return int(dict(run.wrapper_specs)["pacact_sb3.ChunkStepWrapper"]["chunk_size"])
 
 
 def ablations(budget: Budget, out: Path, progress: bool = True) -> Path:
@@ -328,19 +342,21 @@ def ablations(budget: Budget, out: Path, progress: bool = True) -> Path:
     stages = Stages(folder, "ablations")
     env_id = budget.ablation_task
     act = behaviour_cloning(stages, folder / "bc", env_id, budget.ablation_preset, budget, progress=progress)
-    policy_kwargs = zoo_run(budget, env_id).policy_kwargs
+    run = zoo_run(budget, env_id)
+    policy_kwargs = run.policy_kwargs
     params = {name: {"policy_kwargs": {**policy_kwargs, **options}} for name, options in ABLATION_VARIANTS.items()}
     runs = {name: folder / "runs" / str(i) for i, name in enumerate(ABLATION_VARIANTS)}
     folders = _train_variants(stages, runs, budget, env_id, act, params, budget.ablation_seeds,
                               budget.ablation_timesteps, budget.ablation_validation_freq,
                               budget.ablation_validation_episodes, progress)
+    parameters = parameter_counts(act, env_id, run.env_kwargs, chunk_size(run))
     variants = {}
     for name, run_dirs in folders.items():
         histories = {seed: validation_history(d) for seed, d in run_dirs.items()}
         window = {seed: _window(h, budget.final_window) for seed, h in histories.items()}
         variants[name] = {"final_window": window, "final_window_mean": float(np.mean(list(window.values()))),
                           "final_window_std": float(np.std(list(window.values()))),
-                          "parameters": parameter_counts(next(iter(run_dirs.values())) / "final_model.zip"),
+                          "parameters": parameters[name],
                           "validation": {seed: h[:, :2].tolist() for seed, h in histories.items()}}
     report = folder / "report"
     write_result(report / "ablations.json", {"experiment": "ablations", "env_id": env_id, "variants": variants,

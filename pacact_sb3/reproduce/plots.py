@@ -81,13 +81,15 @@ def plot_sparse_reward(variants: dict[str, dict], path: Path, title: str) -> Pat
         xy = 1000 * np.asarray(v["trajectory"]["xy"])
         outcome = "success" if v["trajectory"]["success"] else "failure"
         axes[2].plot(xy[:, 0], xy[:, 1], ".-", ms=3, lw=0.5, label=f"{name} ({outcome})")
+        part = 1000 * np.asarray(v["trajectory"]["part_position"])
+        axes[2].plot(part[0], part[1], "kx")
     axes[0].axhline(95, color="tab:red", ls="--", lw=1)
     axes[0].set(xlabel="chunk steps", ylabel="rollout success (%, last 100 episodes)", ylim=(0, 102),
                 title="rollout success")
     axes[1].set(xlabel="chunk steps", ylabel="cumulative mean rollout success (%)", ylim=(0, 102),
                 title="cumulative success")
-    axes[2].set(xlabel="x (mm)", ylabel="y (mm)", title="top view, one validation rollout (uniform by arc length)",
-                aspect="equal")
+    axes[2].set(xlabel="x (mm), points uniform by arc length", ylabel="y (mm)", aspect="equal",
+                title="probe tip, one validation rollout (x: part)")
     for ax in axes:
         if ax.get_legend_handles_labels()[0]:  # no rollout curve before a training episode has ended
             ax.legend(fontsize=8)
