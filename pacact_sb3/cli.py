@@ -353,7 +353,7 @@ def build_parser() -> argparse.ArgumentParser:
             "examples:\n  pacact reproduce latency --budget cpu --out runs/reproduce --results results/reproduce\n"
             "  pacact reproduce data_scaling --budget cpu --env MetalTouch-Contour-v0 --out runs/reproduce\n"
             "  pacact reproduce all --budget paper --out runs/paper      # GPU\n"
-            "Rerun the same command to resume: finished stages are skipped (results_dir/README.md: figures)."
+            "Rerun the same command to resume: finished stages are skipped. Measured cpu figures: results/README.md."
         ),
     )
     rep.add_argument("experiment", choices=("success", "latency", "data_scaling", "before_after", "ablations",
