@@ -54,13 +54,8 @@ def write_result(path: Path, payload: dict, budget: Budget, stages: Stages,
     wall time of every stage behind it (``upstream``: stages timed elsewhere, e.g. a task's demo run)."""
     from ..evaluation.report import provenance
 
-    def plain(value: Any) -> Any:
-        return value if isinstance(value, int | float | str | bool | type(None) | list | dict | tuple) else repr(value)
-
-    settings = {key: plain(value) if not isinstance(value, dict) else {k: plain(v) for k, v in value.items()}
-                for key, value in asdict(budget).items()}
     seconds = {**(upstream or {}), **stages.seconds}
-    payload = {**payload, "budget": budget.name, "budget_settings": settings,
+    payload = {**payload, "budget": budget.name, "budget_settings": asdict(budget),
                "stage_seconds": seconds, "wall_seconds": round(sum(seconds.values()), 1),
                **provenance()}
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -80,7 +75,7 @@ def atomic_dir(final: Path, make: Callable[[Path], Any]) -> None:
 def copy_results(src: Path, target: Path) -> None:
     """Copy the small result files (markdown, JSON, PNG) of ``src`` to ``target``, keeping sub-folders."""
     for path in src.rglob("*"):
-        if path.is_file() and path.suffix in (".md", ".json", ".png") and path.name != "timings.json":
+        if path.is_file() and path.suffix in (".md", ".json", ".png"):
             dest = target / path.relative_to(src)
             dest.parent.mkdir(parents=True, exist_ok=True)
             shutil.copy2(path, dest)
