@@ -10,10 +10,10 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[1]
 # The algorithm and what it is built on; evaluation may import these, not the reverse.
-CORE = ("buffers", "configs", "deploy", "distributions", "lerobot_bridge", "metrics", "networks", "pac_ppo", "policies",
-        "pretrain", "wrappers")
+CORE = ("buffers", "configs", "deploy", "diffusion", "distributions", "lerobot_bridge", "metrics", "networks",
+        "pac_ppo", "policies", "pretrain", "wrappers")
 ABOVE_CORE = ("pacact_sb3.evaluation", "pacact_sb3.train", "pacact_sb3.zoo", "pacact_sb3.zoo_train",
-              "pacact_sb3.demo", "pacact_sb3.cli")
+              "pacact_sb3.demo", "pacact_sb3.cli", "pacact_sb3.reproduce")
 
 
 def _modules() -> dict[str, Path]:

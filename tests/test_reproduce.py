@@ -4,15 +4,15 @@ import json
 import re
 
 import numpy as np
+import pacact_envs  # noqa: F401  (registers the env ids)
 import pytest
 import torch
 
-import pacact_sb3  # noqa: F401
 from pacact_sb3.cli import main
 from pacact_sb3.diffusion import diffusion_available
 from pacact_sb3.reproduce import EXPERIMENTS, get_budget, reproduce
 from pacact_sb3.reproduce.budgets import CONTOUR, TINY
-from pacact_sb3.reproduce.experiments import ABLATION_VARIANTS, chunk_size, demo_config, zoo_run
+from pacact_sb3.reproduce.experiments import ABLATION_VARIANTS, demo_config, n_action_steps, zoo_run
 from pacact_sb3.reproduce.plots import moving_average
 from pacact_sb3.reproduce.trajectory import uniform_by_arc_length
 
@@ -126,7 +126,7 @@ def test_paper_budget_is_the_papers_scale():
     assert (config.demonstrations, preset.steps, preset.images, preset.use_vae) == (800, 200_000, True, True)
     assert config.pacact_seeds == config.eval_seeds == (22, 32, 42) and config.eval_episodes == 50
     run = zoo_run(paper, CONTOUR)
-    chunk = chunk_size(run)
+    chunk = n_action_steps(run)
     assert run.n_envs == 16 and run.n_timesteps * chunk == 320_000
     assert run.env_kwargs["cameras"] == ["front", "wrist"] and run.env_kwargs["image_size"] == 512
     assert paper.ablation_timesteps * chunk == 154_000 and paper.final_window == 20 and paper.smoothing == 10

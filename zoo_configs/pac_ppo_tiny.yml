@@ -13,7 +13,7 @@ MetalTouch-Contour-v0: &metal_touch
   beta2: 2.0
   env_wrapper:
     - pacact_sb3.ChunkStepWrapper:
-        chunk_size: 4
+        n_action_steps: 4
   env_kwargs:
     cameras: []
     environment_state: true

@@ -6,11 +6,11 @@ from collections.abc import Mapping
 from dataclasses import dataclass, replace
 
 from ..diffusion import DiffusionPreset, get_diffusion_preset
+from ..metrics import PAPER_SEEDS
 from ..pretrain import CPU, PRESETS, PretrainPreset, get_preset
 
 CONTOUR, DIAMOND, CROSS, SQUARE = ("MetalTouch-Contour-v0", "MetalTouch-Diamond-v0", "MetalTouch-Cross-v0",
                                    "SquareAssembly-v0")
-PAPER_SEEDS = (22, 32, 42)  # the paper's training and evaluation seeds
 
 
 @dataclass(frozen=True)
@@ -97,7 +97,7 @@ class Budget:
 
         :raises ValueError: naming the first bad setting.
         """
-        from ..zoo import packaged_config
+        from ..configs import packaged_config
 
         packaged_config(self.zoo_config)
         for env_id in {*self.tasks, *self.scaling_tasks, self.ablation_task}:

@@ -12,9 +12,10 @@ from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
+import pacact_envs  # noqa: F401  (registers the env ids)
 
+from ..configs import packaged_config
 from ..demo import DemoConfig, run_demo, train_seeds, validation_history
-from ..zoo import packaged_config
 from .budgets import CONTOUR, Budget
 from .stages import Stages, atomic_dir, write_result
 
@@ -309,7 +310,7 @@ def data_scaling(budget: Budget, out: Path, envs: tuple[str, ...], progress: boo
 
 
 # ------------------------------------------------------------------------------------------- 5: ablations
-def parameter_counts(checkpoint: Path, env_id: str, env_kwargs: dict, chunk_size: int) -> dict[str, dict[str, int]]:
+def parameter_counts(checkpoint: Path, env_id: str, env_kwargs: dict, n_action_steps: int) -> dict[str, dict[str, int]]:
     """Actor and critic parameters of every ablation variant built on an ACT ``checkpoint`` (what PAC-ACT trains;
     the frozen baseline is not counted)."""
     import gymnasium as gym
@@ -317,20 +318,25 @@ def parameter_counts(checkpoint: Path, env_id: str, env_kwargs: dict, chunk_size
     from ..policies import ACTActorCriticPolicy
     from ..wrappers import ChunkStepWrapper
 
-    env = ChunkStepWrapper(gym.make(env_id, **env_kwargs), chunk_size=chunk_size)
+    env = ChunkStepWrapper(gym.make(env_id, **env_kwargs), n_action_steps=n_action_steps)
     counts = {}
     for name, options in ABLATION_VARIANTS.items():
         policy = ACTActorCriticPolicy(env.observation_space, env.action_space, lambda _: 1e-6,
-                                      pretrained_path=checkpoint, chunk_size=chunk_size, **options)
+                                      pretrained_path=checkpoint, n_action_steps=n_action_steps, **options)
         actor, critic = (sum(p.numel() for p in module.parameters()) for module in (policy.actor, policy.critic))
         counts[name] = {"actor": actor, "critic": critic, "actor_critic": actor + critic}
     env.close()
     return counts
 
 
-def chunk_size(run) -> int:
-    """c of a zoo section (its ChunkStepWrapper)."""
-    return int(dict(run.wrapper_specs)["pacact_sb3.ChunkStepWrapper"]["chunk_size"])
+def n_action_steps(run) -> int:
+    """c of a zoo section: its ChunkStepWrapper's ``n_action_steps`` (the deprecated ``chunk_size`` of an older
+    YAML is read as the wrapper reads it: a DeprecationWarning, then c)."""
+    from ..networks import check_n_action_steps, renamed_chunk_size
+
+    kwargs = dict(run.wrapper_specs)["pacact_sb3.ChunkStepWrapper"]
+    return check_n_action_steps(renamed_chunk_size(kwargs.get("n_action_steps"), kwargs.get("chunk_size"),
+                                                   "ChunkStepWrapper"))
 
 
 def ablations(budget: Budget, out: Path, progress: bool = True) -> Path:
@@ -349,7 +355,7 @@ def ablations(budget: Budget, out: Path, progress: bool = True) -> Path:
     folders = _train_variants(stages, runs, budget, env_id, act, params, budget.ablation_seeds,
                               budget.ablation_timesteps, budget.ablation_validation_freq,
                               budget.ablation_validation_episodes, progress)
-    parameters = parameter_counts(act, env_id, run.env_kwargs, chunk_size(run))
+    parameters = parameter_counts(act, env_id, run.env_kwargs, n_action_steps(run))
     variants = {}
     for name, run_dirs in folders.items():
         histories = {seed: validation_history(d) for seed, d in run_dirs.items()}

@@ -8,7 +8,9 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
+import pacact_envs  # noqa: F401  (registers the env ids)
 
+from ..lerobot_bridge import OBS_ENV_STATE, OBS_IMAGES_PREFIX
 from .budgets import CONTOUR
 
 ROWS = ("ACT (LeRobot, + processors)", "Diffusion Policy (LeRobot)", "PAC-ACT actor", "PAC-ACT actor + critic loaded")
@@ -50,9 +52,9 @@ def _decision(row: str, folder: Path, obs: dict[str, np.ndarray], device: str):
     from ..policies import ACTActorCriticPolicy
     from ..wrappers import ChunkStepWrapper
 
-    env = ChunkStepWrapper(gym.make(CONTOUR, **_env_kwargs(obs)), chunk_size=c)
+    env = ChunkStepWrapper(gym.make(CONTOUR, **_env_kwargs(obs)), n_action_steps=c)
     policy = ACTActorCriticPolicy(env.observation_space, env.action_space, lambda _: 1e-6,
-                                  pretrained_path=folder / "act", chunk_size=c).to(device).eval()
+                                  pretrained_path=folder / "act", n_action_steps=c).to(device).eval()
     env.close()
     return (lambda: policy.actor(tensors)), _count(policy.actor) + _count(policy.critic)
 
@@ -62,16 +64,16 @@ def _count(module) -> int:
 
 
 def _env_kwargs(obs: dict[str, np.ndarray]) -> dict:
-    cameras = tuple(k.removeprefix("observation.images.") for k in obs if k.startswith("observation.images."))
-    size = obs[f"observation.images.{cameras[0]}"].shape[0] if cameras else 96  # H x W x 3
-    return {"cameras": cameras, "image_size": size, "environment_state": "observation.environment_state" in obs}
+    cameras = tuple(k.removeprefix(OBS_IMAGES_PREFIX) for k in obs if k.startswith(OBS_IMAGES_PREFIX))
+    size = obs[OBS_IMAGES_PREFIX + cameras[0]].shape[0] if cameras else 96  # H x W x 3
+    return {"cameras": cameras, "image_size": size, "environment_state": OBS_ENV_STATE in obs}
 
 
 def measure_row(row: str, folder: str, decisions: int, threads: int = 1) -> dict:
     """Latency statistics (after one warm-up decision), peak RSS and CUDA peak of one row."""
     import torch
 
-    from ..evaluation.metrics import latency_stats
+    from ..metrics import latency_stats
 
     torch.set_num_threads(threads)
     device = "cuda" if torch.cuda.is_available() else "cpu"

@@ -6,6 +6,7 @@ from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
+import pacact_envs  # noqa: F401  (registers the env ids)
 
 
 def rollout_success(run_dir: Path) -> list[list[float]]:
@@ -38,7 +39,7 @@ def validation_trajectory(model_zip: Path, env_id: str, n_points: int, max_steps
     :param max_steps: episode limit (default: :func:`~pacact_sb3.evaluation.rollout.default_max_steps`)."""
     from ..evaluation.rollout import default_max_steps
     from ..evaluation.runners import SB3Runner
-    from ..train import VALIDATION_SEED
+    from ..metrics import VALIDATION_SEED
 
     runner = SB3Runner(model_zip)
     env = gym.make(env_id, max_episode_steps=max_steps or default_max_steps(env_id), **runner.env_kwargs())
