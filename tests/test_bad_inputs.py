@@ -65,8 +65,11 @@ def test_wheel_holds_every_package_and_the_zoo_files_and_runs_outside_the_reposi
                    check=True, capture_output=True)
     (wheel,) = wheels.glob("*.whl")
     names = set(zipfile.ZipFile(wheel).namelist())
-    for package in ("pacact_sb3", "pacact_sb3/evaluation", "pacact_envs", "pacact_envs/metal_touch",
-                    "pacact_envs/square_assembly"):
+    packages = [init.parent.relative_to(root).as_posix()  # every package in the tree, a new subpackage included
+                for root, top in ((REPO, "pacact_sb3"), (REPO / "envs", "pacact_envs"))
+                for init in (root / top).rglob("__init__.py")]
+    assert {"pacact_sb3/evaluation", "pacact_sb3/reproduce", "pacact_envs/square_assembly"} <= set(packages)
+    for package in packages:
         assert f"{package}/__init__.py" in names, package
     for yml in (REPO / "zoo_configs").glob("*.yml"):
         assert f"pacact_sb3/zoo_configs/{yml.name}" in names
