@@ -38,6 +38,7 @@ def plot_data_scaling(summary: dict[str, dict[int, dict]], path: Path, budget: s
     ax.set(xscale="log", xlabel="demonstrations", ylabel="BC success (%)", ylim=(0, 102),
            title=f"ACT behaviour cloning against data ({budget} budget)")
     ax.set_xticks(sizes, [str(n) for n in sizes])
+    ax.minorticks_off()
     ax.legend()
     return _save(fig, path)
 
