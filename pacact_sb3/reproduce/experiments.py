@@ -71,13 +71,13 @@ def collect(stages: Stages, name: str, root: Path, env_id: str, episodes: int, e
 
 
 def behaviour_cloning(stages: Stages, folder: Path, env_id: str, preset, budget: Budget, seed: int = 0,
-                      demonstrations: int | None = None, dataset: Path | None = None, progress: bool = True) -> Path:
-    """collect (unless ``dataset`` is given) -> pretrain ACT; the checkpoint's path."""
+                      dataset: Path | None = None, progress: bool = True) -> Path:
+    """collect the budget's demonstrations (unless ``dataset`` is given) -> pretrain ACT; the checkpoint's path."""
     from ..pretrain import get_preset, pretrain
 
     preset = get_preset(preset)
     if dataset is None:
-        episodes = demonstrations or budget.demonstrations or preset.episodes
+        episodes = budget.demonstrations or preset.episodes
         dataset = collect(stages, f"collect {env_id}", folder / "dataset", env_id, episodes,
                           zoo_run(budget, env_id).env_kwargs, preset.images, preset.environment_state)
     act = folder / f"act_s{seed}"
