@@ -112,7 +112,11 @@ def _eval(args: argparse.Namespace) -> int:
     missing = [path for path in paths if not Path(path).exists()]
     if missing:
         raise FileNotFoundError(f"no policy at {', '.join(missing)}")
-    runners = [load_runner(path, device=args.device) for path in paths]  # every policy loads before any episode
+    if args.stochastic and not any(Path(path).suffix == ".zip" for path in paths):
+        raise UsageError("--stochastic samples a PAC-ACT .zip's chunks at its learnt σ: give one")
+    # every policy loads before any episode; --stochastic samples the zips (the others have no σ)
+    runners = [load_runner(path, device=args.device, stochastic=args.stochastic and Path(path).suffix == ".zip")
+               for path in paths]
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryFile(dir=out):  # writable (also where permissions are not the whole story)
@@ -265,6 +269,9 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--videos", type=int, default=0, help="write MP4s of the first N episodes")
     ev.add_argument("--out", default="runs/eval", help="folder for results.json, report.md, plots")
     ev.add_argument("--device", default="cpu")
+    ev.add_argument("--stochastic", action="store_true",
+                    help="sample PAC-ACT chunks from π_θ at the learnt σ (not the paper's protocol, which runs the "
+                         "mean); reported as '<name> (sampled)'")
     ev.set_defaults(func=_eval)
 
     tr = sub.add_parser(

@@ -227,3 +227,30 @@ def test_sb3_runner_queues_chunks(state_ckpt, tmp_path):
     result = evaluate(runner, ENV_ID, seeds=[0], episodes=1, max_steps=40, progress=False)
     assert len(result.episodes) == 1 and len(result.decision_seconds) == 5  # 40 steps / c=8
     env.close()
+
+
+def test_sb3_runner_samples_chunks_at_the_learnt_sigma(state_ckpt, tmp_path):
+    from pacact_sb3.evaluation.runners import SB3Runner, load_runner
+
+    model = _model(state_ckpt, n_steps=8, batch_size=16, policy_kwargs=dict(log_std_init=-3.0))
+    model.save(tmp_path / "m.zip")
+    env = gym.make(ENV_ID, **STATE_ONLY)
+    obs, _ = env.reset(seed=0)
+    mean = model.predict(obs, deterministic=True)[0]
+
+    def chunks(runner, n=40):
+        out = []
+        for _ in range(n):
+            runner.reset()
+            out.append(np.concatenate([runner.act(obs)[0] for _ in range(8)]))
+        return np.stack(out)
+
+    sampled = chunks(SB3Runner(tmp_path / "m.zip", stochastic=True, seed=1))
+    assert SB3Runner(model, stochastic=True).name == "pacppo (sampled)"
+    np.testing.assert_allclose((sampled - mean).std(0).mean(), np.exp(-3.0), rtol=0.2)  # σ = e^-3 in env units
+    np.testing.assert_array_equal(sampled, chunks(SB3Runner(tmp_path / "m.zip", stochastic=True, seed=1)))
+    assert not np.array_equal(sampled, chunks(SB3Runner(tmp_path / "m.zip", stochastic=True, seed=2)))
+    np.testing.assert_allclose(chunks(SB3Runner(tmp_path / "m.zip"), n=1)[0], mean, atol=1e-6)
+    with pytest.raises(ValueError, match="need a PAC-ACT .zip"):
+        load_runner(state_ckpt, stochastic=True)
+    env.close()

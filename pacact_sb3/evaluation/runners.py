@@ -85,20 +85,26 @@ class LeRobotDiffusionRunner(LeRobotACTRunner):
 
 
 class SB3Runner:
-    """Runs a PACPPO (or plain PPO-loaded) chunk model deterministically: one forward per c control steps, the
-    predicted c·d_a chunk queued and executed action by action (the policy mean, no exploration noise).
+    """Runs a PACPPO (or plain PPO-loaded) chunk model: one forward per c control steps, the predicted c·d_a
+    chunk queued and executed action by action. Deterministic by default (the policy mean, the paper's protocol).
 
     :param model: a loaded SB3 model with an :class:`~pacact_sb3.ACTActorCriticPolicy`, or the path of its zip.
-    :param name: label in reports (default: the zip's stem, or ``"pacppo"``).
+    :param name: label in reports (default: the zip's stem, or ``"pacppo"``; `` (sampled)`` added if stochastic).
+    :param stochastic: sample each chunk from π_θ(·|s) at the policy's learnt σ instead (not the paper's
+        protocol; README, "Why post-training did not converge": on Contour the sampled policy succeeds more often
+        than its mean).
+    :param seed: seed of the sampling noise (one stream over the runner's episodes).
     """
 
-    def __init__(self, model, name: str | None = None, device: str = "cpu") -> None:
+    def __init__(self, model, name: str | None = None, device: str = "cpu", stochastic: bool = False,
+                 seed: int = 0) -> None:
         if isinstance(model, str | Path):
             name = name or Path(model).stem
             model = PACPPO.load(model, device=device)
         self.model = model
-        self.name = name or "pacppo"
+        self.name = (name or "pacppo") + (" (sampled)" if stochastic else "")
         self.n_action_steps = int(model.policy.n_action_steps)
+        self.stochastic, self._noise = stochastic, torch.Generator().manual_seed(seed)
         self._queue: list[np.ndarray] = []
 
     def env_kwargs(self) -> dict:
@@ -118,26 +124,34 @@ class SB3Runner:
     def act(self, observation: dict[str, np.ndarray]) -> tuple[np.ndarray, bool]:
         decided = not self._queue
         if decided:  # the deterministic actor μ_θ(s) alone, as deployed (what model.predict returns, less its overhead)
+            obs = {k: torch.as_tensor(v) for k, v in observation.items()}
             with torch.inference_mode():
-                chunk = self.model.policy.actor({k: torch.as_tensor(v) for k, v in observation.items()})
+                chunk = self.model.policy.actor(obs)
+                if self.stochastic:  # a ~ N(μ_θ(s), Σ), the same distribution as in training
+                    with torch.random.fork_rng(devices=[]):
+                        torch.manual_seed(int(torch.randint(2**62, (), generator=self._noise)))
+                        chunk = self.model.policy.get_distribution(obs).sample()
             space = self.model.action_space  # clipped to the chunk space, as SB3's predict does
             chunk = np.clip(chunk.cpu().numpy()[0], space.low, space.high).astype(np.float32)
             self._queue = list(chunk.reshape(self.n_action_steps, -1))
         return self._queue.pop(0), decided
 
 
-def load_runner(path: str | Path, device: str = "cpu", name: str | None = None) -> LeRobotACTRunner | SB3Runner:
+def load_runner(path: str | Path, device: str = "cpu", name: str | None = None,
+                stochastic: bool = False) -> LeRobotACTRunner | SB3Runner:
     """A runner for a LeRobot ACT or Diffusion Policy checkpoint folder (or ``lerobot-train`` output), a PAC-ACT
-    (SB3) ``.zip`` or an exported ``.onnx`` actor."""
+    (SB3) ``.zip`` or an exported ``.onnx`` actor; ``stochastic`` (zips only: they hold a learnt σ) samples chunks."""
     path = Path(path)
     if not path.exists():
         raise FileNotFoundError(f"no policy at {path}")
+    if stochastic and path.suffix != ".zip":
+        raise ValueError(f"{path}: sampled chunks need a PAC-ACT .zip (its learnt σ); evaluate it without --stochastic")
     if path.is_dir():
         kind = json.loads((resolve_checkpoint(path) / "config.json").read_text()).get("type")
         runner = LeRobotDiffusionRunner if kind == "diffusion" else LeRobotACTRunner
         return runner(path, name=name, device=device)
     if path.suffix == ".zip":
-        return SB3Runner(path, name=name, device=device)
+        return SB3Runner(path, name=name, device=device, stochastic=stochastic)
     if path.suffix == ".onnx":
         return OnnxRunner(path, name=name)
     raise ValueError(f"{path} is neither a LeRobot checkpoint folder (config.json), a PAC-ACT .zip nor an .onnx actor")
