@@ -240,3 +240,21 @@ def test_observation_to_batch_matches_lerobot_env_preprocessing():
     torch.testing.assert_close(batch["observation.state"], reference["observation.state"])
     with pytest.raises(ValueError, match="uint8"):
         observation_to_batch({"observation.images.front": image.astype(np.float32)})
+
+
+def test_act_runner_counts_its_decisions_as_lerobot_plans_them(state_ckpt):
+    """A decision is a select_action call that plans a new chunk: pinned against LeRobot's own action queue."""
+    from pacact_sb3.evaluation.runners import LeRobotACTRunner
+
+    runner = LeRobotACTRunner(state_ckpt)
+    env = gym.make(ENV_ID, **runner.env_kwargs())
+    try:
+        obs, _ = env.reset(seed=0)
+        runner.reset()
+        planned = []
+        for _ in range(2 * runner.policy.config.n_action_steps + 1):
+            empty = len(runner.policy._action_queue) == 0  # LeRobot refills it when empty (a new chunk)
+            planned.append((empty, runner.act(obs)[1]))
+        assert [d for _, d in planned] == [e for e, _ in planned] and sum(d for _, d in planned) == 3
+    finally:
+        env.close()

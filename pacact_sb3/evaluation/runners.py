@@ -36,6 +36,7 @@ class LeRobotACTRunner:
         self.policy, self.preprocessor, self.postprocessor = load_act_checkpoint(self.path, device=device)
         self.name = name or Path(path).name
         self.device = device
+        self._steps = 0
 
     def env_kwargs(self) -> dict:
         return checkpoint_env_kwargs(self.policy.config.input_features, self.path)
@@ -49,10 +50,14 @@ class LeRobotACTRunner:
 
     def reset(self) -> None:
         self.policy.reset()
+        self._steps = 0
 
     def act(self, observation: dict[str, np.ndarray]) -> tuple[np.ndarray, bool]:
+        # select_action plans a chunk every n_action_steps calls from reset() (every call with temporal ensembling)
         config = self.policy.config
-        decided = config.temporal_ensemble_coeff is not None or len(self.policy._action_queue) == 0
+        ensembling = getattr(config, "temporal_ensemble_coeff", None) is not None
+        decided = ensembling or self._steps % config.n_action_steps == 0
+        self._steps += 1
         with torch.inference_mode():
             batch = self.preprocessor(observation_to_batch(observation, device=self.device))
             action = self.postprocessor(self.policy.select_action(batch))
@@ -75,13 +80,7 @@ class LeRobotDiffusionRunner(LeRobotACTRunner):
             preprocessor_overrides={"device_processor": {"device": device}})
         self.name = name or Path(path).name
         self.device = device
-
-    def act(self, observation: dict[str, np.ndarray]) -> tuple[np.ndarray, bool]:
-        decided = len(self.policy._queues["action"]) == 0
-        with torch.inference_mode():
-            batch = self.preprocessor(observation_to_batch(observation, device=self.device))
-            action = self.postprocessor(self.policy.select_action(batch))
-        return action.squeeze(0).cpu().numpy().astype(np.float32), decided
+        self._steps = 0
 
 
 class SB3Runner:
