@@ -52,6 +52,8 @@ class DiffusionPreset:
     :param num_train_timesteps: diffusion steps of training.
     :param num_inference_steps: denoising steps per decision (None: ``num_train_timesteps``).
     :param crop_shape: image crop (None: the full image).
+    :param use_group_norm: group norm instead of batch norm in the ResNet (the original Diffusion Policy's choice
+        for a backbone trained from scratch; batch norm also fails on a 1 x 1 feature map of small images).
     :param num_workers: DataLoader worker processes.
     :param cache_items: keep every dataset item in memory after its first read (small datasets).
     :param log_freq: steps between loss logs.
@@ -76,6 +78,7 @@ class DiffusionPreset:
     num_train_timesteps: int = 100
     num_inference_steps: int | None = None
     crop_shape: tuple[int, int] | None = None
+    use_group_norm: bool = True
     num_workers: int = 0
     cache_items: bool = False
     log_freq: int = 100
@@ -92,7 +95,8 @@ class DiffusionPreset:
             down_dims=self.down_dims, kernel_size=self.kernel_size, n_groups=self.n_groups,
             diffusion_step_embed_dim=self.diffusion_step_embed_dim, noise_scheduler_type=self.noise_scheduler_type,
             num_train_timesteps=self.num_train_timesteps, num_inference_steps=self.num_inference_steps,
-            crop_shape=self.crop_shape, pretrained_backbone_weights=None,  # no download at construction
+            crop_shape=self.crop_shape, use_group_norm=self.use_group_norm,
+            pretrained_backbone_weights=None,  # no download at construction
             optimizer_lr=self.lr,
         )
         config.normalization_mapping = {**config.normalization_mapping, "ENV": NormalizationMode.MIN_MAX}
@@ -105,9 +109,9 @@ DIFFUSION_PRESETS: dict[str, DiffusionPreset] = {
     "paper": DiffusionPreset(name="paper", images=True, environment_state=False, steps=200_000, crop_shape=None,
                              num_workers=4, log_freq=200, save_freq=20_000),
     # 2 CPU cores: state-only inputs (as the cpu ACT preset), a small U-Net (64-128-256, 4.0M parameters) and DDIM
-    # with 10 denoising steps at inference. Not trained here (diffusers is not installed in this venv); the U-Net
-    # alone, timed on the shared cores (load ~9, one thread): 0.83 s per batch-64 step, so ~40 min for 3,000 steps,
-    # and 33 ms per denoising step, ~0.33 s per 10-step decision.
+    # with 10 denoising steps at inference. Not trained at this size yet; the U-Net alone, timed on the shared
+    # cores (load ~9, one thread): 0.83 s per batch-64 step, so ~40 min for 3,000 steps, and 33 ms per denoising
+    # step, ~0.33 s per 10-step decision.
     "cpu": DiffusionPreset(name="cpu", images=False, environment_state=True, steps=3_000, down_dims=(64, 128, 256),
                            diffusion_step_embed_dim=32, noise_scheduler_type="DDIM", num_inference_steps=10,
                            cache_items=True, log_freq=50, save_freq=500),
