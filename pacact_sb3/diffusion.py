@@ -52,6 +52,8 @@ class DiffusionPreset:
     :param num_train_timesteps: diffusion steps of training.
     :param num_inference_steps: denoising steps per decision (None: ``num_train_timesteps``).
     :param crop_shape: image crop (None: the full image).
+    :param use_group_norm: group norm instead of batch norm in the ResNet (the original Diffusion Policy's choice
+        for a backbone trained from scratch; batch norm also fails on a 1 x 1 feature map of small images).
     :param num_workers: DataLoader worker processes.
     :param cache_items: keep every dataset item in memory after its first read (small datasets).
     :param log_freq: steps between loss logs.
@@ -76,6 +78,7 @@ class DiffusionPreset:
     num_train_timesteps: int = 100
     num_inference_steps: int | None = None
     crop_shape: tuple[int, int] | None = None
+    use_group_norm: bool = True
     num_workers: int = 0
     cache_items: bool = False
     log_freq: int = 100
@@ -92,7 +95,8 @@ class DiffusionPreset:
             down_dims=self.down_dims, kernel_size=self.kernel_size, n_groups=self.n_groups,
             diffusion_step_embed_dim=self.diffusion_step_embed_dim, noise_scheduler_type=self.noise_scheduler_type,
             num_train_timesteps=self.num_train_timesteps, num_inference_steps=self.num_inference_steps,
-            crop_shape=self.crop_shape, pretrained_backbone_weights=None,  # no download at construction
+            crop_shape=self.crop_shape, use_group_norm=self.use_group_norm,
+            pretrained_backbone_weights=None,  # no download at construction
             optimizer_lr=self.lr,
         )
         config.normalization_mapping = {**config.normalization_mapping, "ENV": NormalizationMode.MIN_MAX}
