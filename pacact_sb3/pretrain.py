@@ -230,8 +230,10 @@ PRESETS: dict[str, PretrainPreset] = {
     "cpu_k20": replace(CPU, name="cpu_k20", steps=2_500, chunk_size=20, save_freq=500),
     # Square Assembly on 2 CPU cores (robosuite's delta actions at 20 Hz): the cpu preset with K=20 (c0=10 kept).
     # K=100 (5 s of deltas) did not fit: 1000 steps on 50 demonstrations gave 0/50 successes (300: 0/50), K=20
-    # 8/50 at 1000 steps, 13/50 and 5/50 in two 2000-step runs (~4 min on 2 cores). Record without cameras,
-    # with the nut pose (pacact collect --env SquareAssembly-v0 ... --cameras --environment-state).
+    # 8/50 at 1000 steps, 13/50 and 5/50 in two 2000-step runs (~4 min on 2 cores). 200 demonstrations at 2000
+    # steps (seed 0, 9.1 min on one shared thread): 3/30 validation episodes, no better than 50 (README, "Square
+    # Assembly"). Record without cameras, with the nut pose (pacact collect --env SquareAssembly-v0 ... --cameras
+    # --environment-state).
     "square_cpu": replace(CPU, name="square_cpu", steps=2_000, episodes=50, chunk_size=20, save_freq=500),
     # Tests: a few steps of a tiny transformer (the ResNet-18 backbone is the smallest ACT accepts).
     "tiny": PretrainPreset(

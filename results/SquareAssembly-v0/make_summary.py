@@ -9,7 +9,7 @@ training rollouts' success rate (stochastic chunks; SB3's mean over the last <= 
 after every rollout of 4 envs x 64 chunks), as the paper's Square figure shows rollout success. Then::
 
     PYTHONPATH=.:envs .venv/bin/python results/SquareAssembly-v0/make_summary.py --bc BC --runs RUNS \\
-        --notes notes.json --out results/SquareAssembly-v0
+        --notes notes.json --report-notes notes.md --out results/SquareAssembly-v0
 """
 
 from __future__ import annotations
@@ -48,6 +48,7 @@ def main() -> None:
     parser.add_argument("--bc", required=True, help="the BC checkpoint (its _test.json cache is read)")
     parser.add_argument("--runs", required=True, help="the pacact train log folder of the three seeds")
     parser.add_argument("--notes", help="JSON of extra keys for summary.json (commands, wall times)")
+    parser.add_argument("--report-notes", help="markdown put at the top of report.md (commands, wall times)")
     parser.add_argument("--out", required=True)
     args = parser.parse_args()
 
@@ -92,7 +93,8 @@ def main() -> None:
     plot_learning_curves(histories, bc_success, out / "learning_curve.png", threshold=0.8,
                          title=f"{ENV_ID}: PAC-ACT training rollouts (BC: its test success)",
                          ylabel="rollout success, last <= 100 episodes (%)")
-    write_report([bc, *finals.values()], out)
+    notes = Path(args.report_notes).read_text() if args.report_notes else ""
+    write_report([bc, *finals.values()], out, notes=notes)
     (out / "results.json").unlink(missing_ok=True)  # per-episode rows: large, and in the run folders
     print(json.dumps({k: summary[k] for k in ("bc_success", "final_success", "final_success_mean",
                                               "final_success_std", "seeds_above_bc")}, indent=2))
