@@ -72,7 +72,8 @@ SquareAssembly-v0:
   env_wrapper:
     - pacact_sb3.ChunkStepWrapper:
         chunk_size: 8             # paper; unlike Metal Touch, executing 8 of the square_cpu policy's c0 = 10
-                                  # costs nothing (it replans more often: 11/50 vs BC 5/50, measured)
+                                  # gains (it replans more often): untrained, deterministic, 24.0% vs BC 17.3% on
+                                  # the 150 test episodes (earlier 11/50 vs 5/50)
   env_kwargs:
     cameras: []                   # state-only variant: eef pose + gripper, and the nut's pose
     environment_state: true
