@@ -126,10 +126,10 @@ class SB3Runner:
             obs = {k: torch.as_tensor(v) for k, v in observation.items()}
             with torch.inference_mode():
                 chunk = self.model.policy.actor(obs)
-                if self.stochastic:  # a ~ N(μ_θ(s), Σ), the same distribution as in training
+                if self.stochastic:  # a ~ N(μ_θ(s), Σ) around that mean, the same distribution as in training
                     with torch.random.fork_rng(devices=[]):
                         torch.manual_seed(int(torch.randint(2**62, (), generator=self._noise)))
-                        chunk = self.model.policy.get_distribution(obs).sample()
+                        chunk = self.model.policy._distribution(chunk).sample()
             space = self.model.action_space  # clipped to the chunk space, as SB3's predict does
             chunk = np.clip(chunk.cpu().numpy()[0], space.low, space.high).astype(np.float32)
             self._queue = list(chunk.reshape(self.n_action_steps, -1))
