@@ -25,7 +25,7 @@ from .lerobot_bridge import (
     rendering_settings,
     save_act_checkpoint,
 )
-from .pretrain import _train, training_dir
+from .pretrain import _train, preset_by_name, training_dir
 
 MISSING_EXTRA = "LeRobot's DiffusionPolicy needs the diffusers package: pip install 'lerobot[diffusion]'"
 
@@ -135,11 +135,7 @@ def get_diffusion_preset(preset: str | DiffusionPreset) -> DiffusionPreset:
 
     :raises ValueError: on an unknown name.
     """
-    if isinstance(preset, DiffusionPreset):
-        return preset
-    if preset not in DIFFUSION_PRESETS:
-        raise ValueError(f"unknown diffusion preset {preset!r}; known: {sorted(DIFFUSION_PRESETS)}")
-    return DIFFUSION_PRESETS[preset]
+    return preset_by_name(DIFFUSION_PRESETS, preset, "diffusion")
 
 
 def pretrain_diffusion(

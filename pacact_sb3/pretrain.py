@@ -260,16 +260,24 @@ PRESETS: dict[str, PretrainPreset] = {
 }
 
 
+def preset_by_name(presets: dict[str, Any], preset: Any, kind: str) -> Any:
+    """``presets[preset]`` for a name, or ``preset`` itself when it is already a preset of that table's type.
+
+    :raises ValueError: on an unknown name (``kind`` names the table in the message).
+    """
+    if not isinstance(preset, str):
+        return preset
+    if preset not in presets:
+        raise ValueError(f"unknown {kind} preset {preset!r}; known: {sorted(presets)}")
+    return presets[preset]
+
+
 def get_preset(preset: str | PretrainPreset) -> PretrainPreset:
-    """Return a preset by name (or the preset itself).
+    """Return a pretrain preset by name (or the preset itself).
 
     :raises ValueError: on an unknown name.
     """
-    if isinstance(preset, PretrainPreset):
-        return preset
-    if preset not in PRESETS:
-        raise ValueError(f"unknown pretrain preset {preset!r}; known: {sorted(PRESETS)}")
-    return PRESETS[preset]
+    return preset_by_name(PRESETS, preset, "pretrain")
 
 
 def training_dir(out_dir: str | os.PathLike) -> Path:
