@@ -50,7 +50,7 @@ class Budget:
     :param final_window: evaluations averaged for the final-window success (paper: the last 20).
     :param smoothing: moving-average window of the ablation curves (paper: 10).
     :param sparse_beta1: KL weights compared under the sparse reward (paper: 3.0 and 0).
-    :param sparse_seeds: training seeds per sparse-reward variant.
+    :param sparse_seeds: training seeds per sparse-reward variant (chunk steps and validation: the ablations').
     """
 
     name: str
@@ -173,9 +173,12 @@ CPU_BUDGET = Budget(
     scaling_demonstrations=(50, 100, 200, 400, 800),
     scaling_seeds=(0, 1),
     ablation_preset=replace(CPU, name="cpu_cvae", use_vae=True),  # the cpu preset with ACT's CVAE (as the paper's)
-    ablation_timesteps=None,  # the zoo section's 1.2e4 chunks
-    ablation_validation_freq=500,  # 25 evaluations: the last 20 are the final window
+    # 9 ablation runs + 2 sparse-reward runs of 6,000 chunks (half the zoo section's: the curves are flat after
+    # ~3,000, README "The demo") fit ~1.5 h of 2 cores; 24 evaluations each, the last 5 (20%) the final window
+    ablation_timesteps=6_000,
+    ablation_validation_freq=250,
     ablation_validation_episodes=20,
+    final_window=5,
 )
 
 # The paper's scale (a GPU job): 800 demonstrations, ACT and Diffusion Policy 200k BC steps on two 512 px cameras,

@@ -398,7 +398,7 @@ def sparse_reward(budget: Budget, out: Path, progress: bool = True) -> Path:
     params = {name: {"beta1": beta, "env_kwargs": env_kwargs} for name, beta in names.items()}
     runs = {name: folder / "runs" / f"beta1_{beta:g}" for name, beta in names.items()}
     folders = _train_variants(stages, runs, budget, env_id, act, params, budget.sparse_seeds,
-                              budget.pacact_timesteps, budget.ablation_validation_freq,
+                              budget.ablation_timesteps, budget.ablation_validation_freq,
                               budget.ablation_validation_episodes, progress)
     variants = {}
     for name, run_dirs in folders.items():
