@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import functools
+import os
 import runpy
 import sys
 from collections.abc import Callable, Sequence
@@ -86,12 +87,29 @@ def _experiment_manager() -> type:
     from rl_zoo3.hyperparams_opt import HYPERPARAMS_SAMPLER
 
     class PACExperimentManager(ExperimentManager):
-        """rl-zoo3's ExperimentManager, plus ``--pretrained`` and a sampler that keeps ``policy_kwargs``."""
+        """rl-zoo3's ExperimentManager, plus ``--pretrained``, a sampler that keeps ``policy_kwargs`` and, for
+        ``pacact train``, its run folder.
+
+        :param run_folder: ``pacact train``'s run folder (``<log_folder>/<algo>/<env_id>_s<seed>/``, which a rerun
+            resumes) instead of rl-zoo3's ``<env_id>_<n>/``: models, tensorboard logs (``tb/``) and the config
+            that :func:`pacact_sb3.train.train` writes itself go there, and no rl-zoo3 files. None: rl-zoo3's.
+        """
 
         pretrained: str | None = None  # set from --pretrained by main()
 
+        def __init__(self, *args: Any, run_folder: str | os.PathLike | None = None, **kwargs: Any) -> None:
+            super().__init__(*args, **kwargs)
+            self.run_folder = None if run_folder is None else os.fspath(run_folder)
+            if self.run_folder is not None:
+                # pacact train resumes a run from its own folder, so it names it, not rl-zoo3's next run id
+                self.save_path = self.params_path = self.run_folder
+                self.tensorboard_log = os.path.join(self.run_folder, "tb")  # not <tensorboard_log>/<env_id>
+
         def read_hyperparameters(self) -> tuple[dict[str, Any], dict[str, Any]]:
             hyperparams, saved = super().read_hyperparameters()
+            if self.algo == ALGO and "policy" not in hyperparams:
+                # pac_ppo has one policy, so a section may leave it out; rl-zoo3 needs it to build the model
+                hyperparams["policy"] = saved["policy"] = "ACTPolicy"
             if self.algo == ALGO and self.pretrained is not None:
                 folder = resolve_checkpoint(self.pretrained).absolute()
                 check_rendering(folder, hyperparams.get("env_kwargs") or {})
@@ -109,6 +127,15 @@ def _experiment_manager() -> type:
                 # --eval-env-kwargs it would evaluate on the env's defaults, not the section's env_kwargs.
                 self.eval_env_kwargs = self.env_kwargs
             return processed
+
+        def create_envs(self, n_envs: int, eval_env: bool = False, no_log: bool = False) -> Any:
+            # pacact train's run folder holds no Monitor files: episode statistics go to tb/, as they always did
+            return super().create_envs(n_envs, eval_env=eval_env, no_log=no_log or self.run_folder is not None)
+
+        def _save_config(self, saved_hyperparams: dict[str, Any]) -> None:
+            # pacact train writes the run's config.yml itself, before any env exists: a resume compares against it
+            if self.run_folder is None:
+                super()._save_config(saved_hyperparams)
 
         def objective(self, trial: optuna.Trial) -> float:
             # rl-zoo3 replaces the section's policy_kwargs with the sampled ones; merge them instead, so that
