@@ -1,5 +1,9 @@
-"""Zoo-style PAC-ACT training runs: YAML section (checked, then read by rl-zoo3's ExperimentManager:
-:func:`pacact_sb3.zoo.build_run`) -> vectorised envs -> PACPPO.learn with SB3's callbacks.
+"""Zoo-style PAC-ACT training runs, a thin layer over rl-zoo3's ExperimentManager: the YAML section is checked
+(:func:`pacact_sb3.zoo.build_run`, each problem named by file, section and key), then rl-zoo3's ExperimentManager
+(the ``pac_ppo`` one of :mod:`pacact_sb3.zoo_train`) reads it, creates the vectorised training envs and the
+model (new, or loaded to resume) -> PACPPO.learn with SB3's CheckpointCallback and :class:`ForceEvalCallback`.
+What this module adds to rl-zoo3: ``--pretrained`` checked before anything is written, the run folder below, resume
+(rl-zoo3's ``learn`` restarts ``num_timesteps``), the force-statistics evaluation and a checkpoint on Ctrl-C.
 
 Run folder (``<log_folder>/<algo>/<env_id>_s<seed>/``)::
 
@@ -18,6 +22,9 @@ naming them. An interrupted run (Ctrl-C) saves a checkpoint before it exits. Mod
 
 from __future__ import annotations
 
+import argparse
+import contextlib
+import io
 import json
 import re
 import warnings
@@ -29,14 +36,15 @@ import numpy as np
 import pacact_envs  # noqa: F401  (registers the env ids)
 import yaml
 from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback
-from stable_baselines3.common.env_util import make_vec_env
 
+from .configs import resolve_config
 from .evaluation.rollout import evaluate
 from .evaluation.runners import SB3Runner
 from .lerobot_bridge import check_rendering, resolve_checkpoint
 from .metrics import VALIDATION_SEED, force_safety_stats, task_metrics
 from .pac_ppo import PACPPO
 from .zoo import build_run
+from .zoo_train import register
 
 ALGOS = {"pac_ppo": PACPPO}
 
@@ -189,11 +197,10 @@ def train(
                                     or n_timesteps < 1):
         raise ValueError(f"n_timesteps (-n) must be a positive number of chunk steps, got {n_timesteps!r}")
     run = build_run(conf, env_id, params, algo_cls=algo_cls)
-    if pretrained is not None:
+    if pretrained is not None:  # checked before anything is written; the manager puts it in policy_kwargs
         pretrained = resolve_checkpoint(pretrained)  # also lerobot-train's output_dir / checkpoints/<step>
         check_rendering(pretrained, run.env_kwargs)
-        run.policy_kwargs["pretrained_path"] = str(pretrained)
-    if "pretrained_path" not in run.policy_kwargs and "act_config" not in run.policy_kwargs:
+    elif "pretrained_path" not in run.policy_kwargs and "act_config" not in run.policy_kwargs:
         raise ValueError(f"{conf} [{env_id}]: no pretrained ACT: pass --pretrained CKPT or set policy_kwargs "
                          "pretrained_path")
     total = int(n_timesteps or run.n_timesteps)
@@ -209,31 +216,31 @@ def train(
         print(f"{run_dir} is finished ({done} chunk steps): nothing to do; pass -n N > {done} to train further")
         return final
     run_dir.mkdir(parents=True, exist_ok=True)
-    (run_dir / "config.yml").write_text(yaml.safe_dump({
-        "hyperparams": hyperparams,
-        "args": {"env_id": env_id, "conf": str(conf), "pretrained": str(pretrained), "seed": seed,
-                 "n_timesteps": total, "algo": algo},
-    }, sort_keys=True))
+    args = {"env_id": env_id, "conf": str(conf), "pretrained": str(pretrained), "seed": seed, "n_timesteps": total,
+            "algo": algo}
+    (run_dir / "config.yml").write_text(yaml.safe_dump({"hyperparams": hyperparams, "args": args}, sort_keys=True))
 
-    env = make_vec_env(env_id, n_envs=run.n_envs, seed=seed, env_kwargs=run.env_kwargs,
-                       wrapper_class=run.env_wrapper, monitor_kwargs={"info_keywords": ("is_success",)})
-    if checkpoint is not None:
-        model = algo_cls.load(checkpoint, env=env, device=device, tensorboard_log=str(run_dir / "tb"))
-        if verbose:
-            print(f"resuming from {checkpoint} at {model.num_timesteps} chunk steps")
-    else:
-        model = algo_cls(run.policy, env, policy_kwargs=run.policy_kwargs, seed=seed, device=device,
-                         tensorboard_log=str(run_dir / "tb"), verbose=verbose, **run.algo_kwargs)
+    # rl-zoo3 makes the envs and the model (rl_zoo3.train's setup_experiment); its own checkpoints and
+    # evaluation are off: CheckpointCallback and ForceEvalCallback below write into the run folder's layout.
+    manager = register()(argparse.Namespace(**args), algo, env_id, str(log_folder),
+                         hyperparams={**(params or {}), "n_timesteps": total}, config=str(resolve_config(conf)),
+                         eval_freq=0, save_freq=0, trained_agent=str(checkpoint or ""), seed=seed, device=device,
+                         verbose=verbose, show_progress=progress_bar, run_folder=run_dir)
+    manager.pretrained = None if pretrained is None else str(pretrained)
+    with contextlib.nullcontext() if verbose else contextlib.redirect_stdout(io.StringIO()):  # rl-zoo3 prints
+        model, _ = manager.setup_experiment()
+    if checkpoint is not None and verbose:
+        print(f"resuming from {checkpoint} at {model.num_timesteps} chunk steps")
     remaining = total - model.num_timesteps
-    callbacks: list[BaseCallback] = []
+    callbacks: list[BaseCallback] = list(manager.callbacks)  # rl-zoo3's progress bar
     if save_freq > 0:
-        callbacks.append(CheckpointCallback(max(save_freq // run.n_envs, 1), str(run_dir / "checkpoints")))
+        callbacks.append(CheckpointCallback(max(save_freq // manager.n_envs, 1), str(run_dir / "checkpoints")))
     if eval_freq > 0:
-        callbacks.append(ForceEvalCallback(env_id, eval_freq, eval_episodes, run.env_kwargs, run_dir, eval_max_steps))
+        callbacks.append(ForceEvalCallback(env_id, eval_freq, eval_episodes, manager.eval_env_kwargs, run_dir,
+                                           eval_max_steps))
     try:
-        if remaining > 0:
-            model.learn(remaining, callback=callbacks, reset_num_timesteps=False, tb_log_name="PACPPO",
-                        progress_bar=progress_bar)
+        if remaining > 0:  # not manager.learn: it would restart num_timesteps and swallow Ctrl-C
+            model.learn(remaining, callback=callbacks, reset_num_timesteps=False, tb_log_name="PACPPO")
     except KeyboardInterrupt:
         (run_dir / "checkpoints").mkdir(exist_ok=True)
         path = run_dir / "checkpoints" / f"rl_model_{model.num_timesteps}_steps.zip"
@@ -241,6 +248,6 @@ def train(
         print(f"interrupted: saved {path}; run the same command to resume")
         raise
     finally:
-        env.close()
+        model.env.close()
     model.save(final)
     return final

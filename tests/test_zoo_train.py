@@ -126,6 +126,45 @@ def test_train_writes_run_folder_and_exports(conf, state_ckpt, tmp_path):
     assert policy.config.n_action_steps == 4 and not policy.config.use_vae
 
 
+def test_train_gets_its_envs_and_model_from_rl_zoo3s_experiment_manager(conf, state_ckpt, tmp_path, monkeypatch):
+    """The training envs are made by PACExperimentManager's create_envs (its vec-env class, rl-zoo3's
+    ``default_vec_env_cls`` hook) and the model trained is the one its setup_experiment returns: new, then loaded
+    from the final model to resume; the run folder holds none of rl-zoo3's files."""
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from pacact_sb3.zoo_train import register
+
+    manager_cls = register()
+    envs, models = [], []
+
+    class RecordedVecEnv(DummyVecEnv):
+        def __init__(self, *args, **kwargs):
+            super().__init__(*args, **kwargs)
+            envs.append(self)
+
+    setup_experiment = manager_cls.setup_experiment
+
+    def recorded_setup_experiment(self):
+        model, saved = setup_experiment(self)
+        models.append(model)
+        return model, saved
+
+    monkeypatch.setattr(manager_cls, "default_vec_env_cls", RecordedVecEnv)
+    monkeypatch.setattr(manager_cls, "setup_experiment", recorded_setup_experiment)
+    kwargs = dict(pretrained=state_ckpt, log_folder=tmp_path / "logs", params={"n_epochs": 2}, save_freq=0,
+                  eval_freq=0, progress_bar=False, verbose=0)
+    final = train(ENV_ID, conf, **kwargs)
+    run_dir = final.parent
+    (env,), (model,) = envs, models
+    assert model.env is env and env.num_envs == 2 and model.n_epochs == 2  # -params reached rl-zoo3's reading
+    assert model.num_timesteps == 32 and model.tensorboard_log == str(run_dir / "tb")
+    assert sorted(p.name for p in run_dir.iterdir()) == ["config.yml", "final_model.zip", "tb"]
+
+    train(ENV_ID, conf, **kwargs, n_timesteps=48)
+    assert len(envs) == len(models) == 2 and models[1] is not model and models[1].env is envs[1]
+    assert models[1].num_timesteps == 48  # loaded by the manager at 32, continued: num_timesteps not restarted
+
+
 def test_interrupted_train_resumes_num_timesteps(conf, state_ckpt, tmp_path, monkeypatch):
     calls = {"n": 0}
     original = PACPPO.train
