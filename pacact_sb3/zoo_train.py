@@ -14,7 +14,8 @@ Every other flag is rl-zoo3's (``-params``, ``--eval-freq``, ``--save-freq``, ``
 ``--pretrained CKPT`` is ours: it is removed from the command line and written into the section's
 ``policy_kwargs`` as ``pretrained_path`` (absolute), so the saved ``config.yml`` records it. Without it the
 YAML's ``policy_kwargs`` must name ``pretrained_path`` itself. Importing :mod:`pacact_envs` here registers the env
-ids, so ``--gym-packages`` is not needed.
+ids, so ``--gym-packages`` is not needed. ``pacact train`` (:func:`pacact_sb3.train.train`) runs the same
+``PACExperimentManager`` (:func:`register`), with its own run folder (``run_folder``).
 """
 
 from __future__ import annotations
