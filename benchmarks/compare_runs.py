@@ -57,7 +57,8 @@ def main() -> None:
                     jobs[(folder.name, run)] = json.loads(cache.read_text())
                 elif (run / "final_model.zip").exists():
                     jobs[(folder.name, run)] = pool.submit(_evaluate_one, (str(run / "final_model.zip"), run.name,
-                                                                            args.env, list(PAPER_SEEDS), args.episodes))
+                                                                            args.env, list(PAPER_SEEDS), args.episodes,
+                                                                            None))  # the env's test limit
         for (setting, run), job in jobs.items():
             result = job if isinstance(job, dict) else job.result()
             (run / "test_final.json").write_text(json.dumps(result))
