@@ -18,9 +18,9 @@ import os
 import shutil
 import tempfile
 import time
-from dataclasses import asdict, dataclass, replace
+from dataclasses import MISSING, asdict, dataclass, field, fields, replace
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, ClassVar, Self
 
 import torch
 from pacact_envs.recording import RENDERING_FILE
@@ -36,43 +36,97 @@ from .lerobot_bridge import (
 )
 
 if TYPE_CHECKING:
+    from lerobot.configs.policies import PreTrainedConfig
     from lerobot.configs.types import PolicyFeature
     from lerobot.policies.act.configuration_act import ACTConfig
 
 logger = logging.getLogger(__name__)
 RUN_FILE = "pretrain_run.json"  # beside LeRobot's training-state files: preset and seed a resumed run reuses
+# ACTConfig's optimizer fields as the flat preset records of earlier versions name them
+_OLD_NAMES = {"lr": "optimizer_lr", "lr_backbone": "optimizer_lr_backbone", "weight_decay": "optimizer_weight_decay"}
+
+
+class PolicyPreset:
+    """What the ACT and Diffusion presets share: ``policy``, the fields of LeRobot's policy config whose values
+    differ from LeRobot's defaults (``lerobot-train``'s ``--policy.*`` flags), applied to that config once, in
+    :meth:`policy_config`; a preset's other fields are the training loop's.
+
+    Subclasses are frozen dataclasses with ``name`` and ``policy`` fields and a ``config_class`` static method that
+    imports the config on first use (LeRobot's policy package takes seconds to import).
+    """
+
+    name: str
+    policy: dict[str, Any]
+    _SET_BY_CALLER: ClassVar[tuple[str, ...]] = ("device", "input_features", "output_features")
+
+    @staticmethod
+    def config_class() -> type[PreTrainedConfig]:
+        raise NotImplementedError
+
+    def check(self) -> Self:
+        """Return this preset after checking its ``policy`` names against LeRobot's config.
+
+        :raises ValueError: naming the first override that is not a field of the config, or one that
+            :meth:`policy_config` sets from its arguments.
+        """
+        config_class = self.config_class()
+        known = {f.name for f in fields(config_class)}
+        for name in self.policy:
+            if name not in known:
+                raise ValueError(f"preset {self.name!r}: {name!r} is not a field of LeRobot's {config_class.__name__}")
+            if name in self._SET_BY_CALLER:
+                raise ValueError(f"preset {self.name!r}: {name!r} is set from the dataset and device, not a preset")
+        return self
+
+    def policy_value(self, name: str) -> Any:
+        """Effective value of LeRobot config field ``name``: this preset's override, else LeRobot's default.
+
+        :raises ValueError: if ``name`` or an override is not a field of the config.
+        """
+        if name in self.check().policy:
+            return self.policy[name]
+        config_field = next((f for f in fields(self.config_class()) if f.name == name), None)
+        if config_field is None:
+            raise ValueError(f"{name!r} is not a field of LeRobot's {self.config_class().__name__}")
+        return config_field.default_factory() if config_field.default is MISSING else config_field.default
+
+    def with_policy(self, **overrides: Any) -> Self:
+        """This preset with ``overrides`` added to its ``policy`` (replacing those of the same names)."""
+        return replace(self, policy={**self.policy, **overrides})
+
+    def policy_config(
+        self,
+        input_features: dict[str, PolicyFeature],
+        output_features: dict[str, PolicyFeature],
+        device: str = "cpu",
+    ) -> PreTrainedConfig:
+        """LeRobot's config with this preset's ``policy`` overrides, for the given features.
+
+        :param input_features: policy inputs (from :func:`.lerobot_bridge.policy_features_from_dataset`).
+        :param output_features: policy outputs (``action``).
+        :param device: torch device of the policy.
+        :raises ValueError: on an override that is not a field of the config.
+        """
+        return self.check().config_class()(
+            device=device, input_features=dict(input_features), output_features=dict(output_features), **self.policy
+        )
 
 
 @dataclass(frozen=True)
-class PretrainPreset:
-    """Every hyperparameter of one behaviour-cloning run (ACT architecture, inputs, optimisation).
+class PretrainPreset(PolicyPreset):
+    """Every hyperparameter of one behaviour-cloning run: inputs and optimisation here, the ACT architecture and
+    optimizer as overrides of LeRobot's ``ACTConfig`` (``policy``).
 
     :param name: preset name.
     :param images: use the dataset's cameras (at the dataset's resolution) as inputs.
     :param environment_state: use ``observation.environment_state`` (the part's position) as an input.
     :param steps: optimizer steps.
     :param episodes: demonstrations the preset is sized for: what to record for it (the paper: 800).
+    :param policy: ``ACTConfig`` field -> value, where the preset differs from LeRobot's default (e.g.
+        ``dim_model``, ``chunk_size`` K, ``n_action_steps`` executed per chunk, ``use_vae``, ``optimizer_lr``);
+        an unknown name raises ValueError when the config is built (:meth:`~PolicyPreset.check`).
     :param batch_size: samples per step.
-    :param lr: AdamW learning rate of everything but the backbone (LeRobot ACT: 1e-5).
-    :param lr_backbone: AdamW learning rate of the ResNet backbone.
-    :param weight_decay: AdamW weight decay.
     :param grad_clip_norm: gradient-norm clip (LeRobot's AdamW preset: 10).
-    :param chunk_size: K, actions predicted per decision.
-    :param n_action_steps: actions executed from each chunk before the policy replans.
-    :param temporal_ensemble_coeff: LeRobot's temporal ensembling coefficient (needs ``n_action_steps=1``).
-    :param vision_backbone: torchvision ResNet name.
-    :param pretrained_backbone_weights: torchvision weights of the backbone; None (random init) because they
-        would be downloaded at model construction.
-    :param dim_model: transformer width.
-    :param n_heads: attention heads.
-    :param dim_feedforward: transformer feed-forward width.
-    :param n_encoder_layers: transformer encoder layers.
-    :param n_decoder_layers: transformer decoder layers (LeRobot/original ACT: 1 effective layer).
-    :param use_vae: train ACT's CVAE (the latent is zero at inference).
-    :param latent_dim: CVAE latent size.
-    :param n_vae_encoder_layers: CVAE encoder layers.
-    :param kl_weight: weight of the CVAE's KL term.
-    :param dropout: transformer dropout.
     :param num_workers: DataLoader worker processes.
     :param cache_items: keep every item the dataset returns in memory, so that only the first epoch pays
         LeRobotDataset's per-item cost (~7 ms for a 100-step action window on this CPU); for small datasets.
@@ -85,30 +139,32 @@ class PretrainPreset:
     environment_state: bool
     steps: int
     episodes: int
+    policy: dict[str, Any] = field(default_factory=dict)
     batch_size: int = 8
-    lr: float = 1e-5
-    lr_backbone: float = 1e-5
-    weight_decay: float = 1e-4
     grad_clip_norm: float = 10.0
-    chunk_size: int = 100
-    n_action_steps: int = 10
-    temporal_ensemble_coeff: float | None = None
-    vision_backbone: str = "resnet18"
-    pretrained_backbone_weights: str | None = None
-    dim_model: int = 256
-    n_heads: int = 8
-    dim_feedforward: int = 3200
-    n_encoder_layers: int = 4
-    n_decoder_layers: int = 1
-    use_vae: bool = True
-    latent_dim: int = 32
-    n_vae_encoder_layers: int = 4
-    kl_weight: float = 10.0
-    dropout: float = 0.1
     num_workers: int = 0
     cache_items: bool = False
     log_freq: int = 100
     save_freq: int = 5_000
+
+    @staticmethod
+    def config_class() -> type[ACTConfig]:
+        from lerobot.policies.act.configuration_act import ACTConfig
+
+        return ACTConfig
+
+    @classmethod
+    def from_record(cls, record: dict[str, Any]) -> PretrainPreset:
+        """The preset a training checkpoint recorded (``asdict``). Records of the earlier flat layout, with the
+        ACT fields beside the loop's (``lr``, ``lr_backbone``, ``weight_decay`` for the ``optimizer_*`` ones),
+        become ``policy`` overrides: the same effective ``ACTConfig``.
+
+        :param record: ``asdict`` of a preset, as :data:`RUN_FILE` holds it.
+        """
+        own = {f.name for f in fields(cls)}
+        flat = {_OLD_NAMES.get(k, k): v for k, v in record.items() if k not in own}
+        return cls(**{k: v for k, v in record.items() if k in own and k != "policy"},
+                   policy={**record.get("policy", {}), **flat})
 
     def act_config(
         self,
@@ -116,38 +172,16 @@ class PretrainPreset:
         output_features: dict[str, PolicyFeature],
         device: str = "cpu",
     ) -> ACTConfig:
-        """LeRobot ``ACTConfig`` of this preset for the given features.
+        """LeRobot ``ACTConfig`` of this preset for the given features (:meth:`~PolicyPreset.policy_config`).
 
         :param input_features: policy inputs (from :func:`.lerobot_bridge.policy_features_from_dataset`).
         :param output_features: policy outputs (``action``).
         :param device: torch device of the policy.
+        :raises ValueError: on an override that is not an ``ACTConfig`` field.
         """
         from lerobot.configs.types import NormalizationMode
-        from lerobot.policies.act.configuration_act import ACTConfig
 
-        config = ACTConfig(
-            device=device,
-            input_features=dict(input_features),
-            output_features=dict(output_features),
-            chunk_size=self.chunk_size,
-            n_action_steps=self.n_action_steps,
-            temporal_ensemble_coeff=self.temporal_ensemble_coeff,
-            vision_backbone=self.vision_backbone,
-            pretrained_backbone_weights=self.pretrained_backbone_weights,
-            dim_model=self.dim_model,
-            n_heads=self.n_heads,
-            dim_feedforward=self.dim_feedforward,
-            n_encoder_layers=self.n_encoder_layers,
-            n_decoder_layers=self.n_decoder_layers,
-            use_vae=self.use_vae,
-            latent_dim=self.latent_dim,
-            n_vae_encoder_layers=self.n_vae_encoder_layers,
-            kl_weight=self.kl_weight,
-            dropout=self.dropout,
-            optimizer_lr=self.lr,
-            optimizer_lr_backbone=self.lr_backbone,
-            optimizer_weight_decay=self.weight_decay,
-        )
+        config = self.policy_config(input_features, output_features, device)
         # ACT's default mapping leaves ENV (environment_state) unnormalised; give it the state's treatment.
         config.normalization_mapping = {**config.normalization_mapping, "ENV": NormalizationMode.MEAN_STD}
         return config
@@ -156,32 +190,50 @@ class PretrainPreset:
         """``lerobot-train`` flags that train the same policy as :func:`pretrain` with this preset.
 
         With the same dataset and ``--seed`` the two give the same weights bit for bit (``tests/test_pretrain.py``
-        checks it; one torch thread on both sides). Every architecture flag is given: LeRobot's ACT defaults
-        differ (``dim_model`` 512, ``dim_feedforward`` 3200, ``use_vae`` on), and ``dim_model`` alone moved the
-        state-only Contour BC from 72.7% (256) to 100% (512). The trainer uses every ``observation.*`` feature
-        of the dataset, so for ``images=False`` or ``environment_state=False`` record a dataset without them.
+        checks it; one torch thread on both sides). Every ``policy`` override is a ``--policy.*`` flag and LeRobot's
+        ACT defaults give the rest on both sides. The overrides matter: ``dim_model`` alone moved the state-only
+        Contour BC from 72.7% (the presets' 256) to 100% (LeRobot's 512). The trainer uses every ``observation.*``
+        feature of the dataset, so for ``images=False`` or ``environment_state=False`` record a dataset without them.
 
         :raises ValueError: if ``grad_clip_norm`` is not 10 (``lerobot-train`` takes ACT's optimizer preset,
-            whose clip is 10).
+            whose clip is 10), or on an override that is not an ``ACTConfig`` field.
         """
         if self.grad_clip_norm != 10.0:
             raise ValueError(f"lerobot-train clips gradients at 10 with ACT's preset; got {self.grad_clip_norm}")
-        flags = [f"--steps={self.steps}", f"--batch_size={self.batch_size}", f"--num_workers={self.num_workers}",
-                 "--policy.type=act", f"--policy.optimizer_lr={self.lr}",
-                 f"--policy.optimizer_lr_backbone={self.lr_backbone}",
-                 f"--policy.optimizer_weight_decay={self.weight_decay}"]
-        for name in ("chunk_size", "n_action_steps", "vision_backbone", "dim_model", "n_heads", "dim_feedforward",
-                     "n_encoder_layers", "n_decoder_layers", "use_vae", "latent_dim", "n_vae_encoder_layers",
-                     "kl_weight", "dropout"):
-            value = getattr(self, name)
-            flags.append(f"--policy.{name}={str(value).lower() if isinstance(value, bool) else value}")
-        if self.temporal_ensemble_coeff is not None:
-            flags.append(f"--policy.temporal_ensemble_coeff={self.temporal_ensemble_coeff}")
-        flags.append(f"--policy.pretrained_backbone_weights={self.pretrained_backbone_weights or 'null'}")
         mapping = {key: mode.value for key, mode in self.act_config({}, {}).normalization_mapping.items()}
-        flags.append(f"--policy.normalization_mapping={json.dumps(mapping)}")
-        return flags
+        return [f"--steps={self.steps}", f"--batch_size={self.batch_size}", f"--num_workers={self.num_workers}",
+                "--policy.type=act", *(f"--policy.{name}={_flag_value(value)}" for name, value in self.policy.items()),
+                f"--policy.normalization_mapping={json.dumps(mapping)}"]
 
+
+def _flag_value(value: Any) -> str:
+    """``value`` as draccus parses it back: ``null``, ``true``/``false``, else ``str``."""
+    if value is None:
+        return "null"
+    return str(value).lower() if isinstance(value, bool) else str(value)
+
+
+# Paper Sec. "PPO Training Configuration": ResNet-18, 4 x 256 encoder, K=100, c0=10, 200k steps on two
+# RGB cameras + joints, LeRobot's ACT defaults otherwise (CVAE, batch 8, lr 1e-5). A GPU job.
+PAPER = PretrainPreset(
+    name="paper",
+    images=True,
+    environment_state=False,
+    steps=200_000,
+    episodes=800,
+    policy={
+        "dim_model": 256,  # the paper's 4 x 256 encoder (LeRobot: 512; ResNet-18 and 4 layers are its defaults)
+        # c0=10 is executed as "predict K=100, run the first 10, replan" (n_action_steps=10; LeRobot: 100): the
+        # executed horizon the paper names and the unit the chunk-level MDP later shortens to c=8. LeRobot's
+        # temporal ensembling (temporal_ensemble_coeff) replans every step and requires n_action_steps=1, so it
+        # cannot express c0.
+        "n_action_steps": 10,
+        "pretrained_backbone_weights": None,  # random init: ImageNet weights would be downloaded at construction
+    },
+    num_workers=4,
+    log_freq=200,
+    save_freq=20_000,
+)
 
 # 2 CPU cores: no cameras (joints + the part's position, which ACT accepts instead of images), FFN 1024,
 # no CVAE (~0.2 s per batch-32 step), K=100 and c0=10 kept. Sized for a BC policy that succeeds often but not
@@ -194,32 +246,16 @@ CPU = PretrainPreset(
     environment_state=True,
     steps=300,
     episodes=30,
+    policy={**PAPER.policy, "dim_feedforward": 1024, "use_vae": False, "optimizer_lr": 1e-4,
+            "optimizer_lr_backbone": 1e-4},
     batch_size=32,
-    lr=1e-4,
-    lr_backbone=1e-4,
-    dim_feedforward=1024,
-    use_vae=False,
     cache_items=True,
     log_freq=10,
     save_freq=100,
 )
 
 PRESETS: dict[str, PretrainPreset] = {
-    # Paper Sec. "PPO Training Configuration": ResNet-18, 4 x 256 encoder, K=100, c0=10, 200k steps on two
-    # RGB cameras + joints, LeRobot's ACT defaults otherwise (CVAE, batch 8, lr 1e-5). A GPU job.
-    # c0=10 is executed as "predict K=100, run the first 10, replan" (n_action_steps=10): the executed horizon
-    # the paper names and the unit the chunk-level MDP later shortens to c=8. LeRobot's temporal ensembling
-    # (temporal_ensemble_coeff) replans every step and requires n_action_steps=1, so it cannot express c0.
-    "paper": PretrainPreset(
-        name="paper",
-        images=True,
-        environment_state=False,
-        steps=200_000,
-        episodes=800,
-        num_workers=4,
-        log_freq=200,
-        save_freq=20_000,
-    ),
+    "paper": PAPER,
     "cpu": CPU,
     # Diamond and Cross on CPU: the cpu preset with a K=20 chunk (c0=10 kept) and 2,500 steps (7.5-10 min on one
     # core). Record with the touched regions in the state (pacact collect ... --environment-state
@@ -227,14 +263,14 @@ PRESETS: dict[str, PretrainPreset] = {
     # 1000, 30 demonstrations): Diamond 78% and 46% (training seeds 0, 1; 32% without the flags; the cpu preset
     # 0%); Cross 28%, 0% (training seed 1) and 2% (60 demonstrations): not reliable. README "BC on Diamond and
     # Cross", benchmarks/bc_diagnosis.py.
-    "cpu_k20": replace(CPU, name="cpu_k20", steps=2_500, chunk_size=20, save_freq=500),
+    "cpu_k20": replace(CPU, name="cpu_k20", steps=2_500, save_freq=500).with_policy(chunk_size=20),
     # Square Assembly on 2 CPU cores (robosuite's delta actions at 20 Hz): the cpu preset with K=20 (c0=10 kept).
     # K=100 (5 s of deltas) did not fit: 1000 steps on 50 demonstrations gave 0/50 successes (300: 0/50), K=20
     # 8/50 at 1000 steps, 13/50 and 5/50 in two 2000-step runs (~4 min on 2 cores). 200 demonstrations at 2000
     # steps (seed 0, 9.1 min on one shared thread): 3/30 validation episodes, no better than 50 (README, "Square
     # Assembly"). Record without cameras, with the nut pose (pacact collect --env SquareAssembly-v0 ... --cameras
     # --environment-state).
-    "square_cpu": replace(CPU, name="square_cpu", steps=2_000, episodes=50, chunk_size=20, save_freq=500),
+    "square_cpu": replace(CPU, name="square_cpu", steps=2_000, episodes=50, save_freq=500).with_policy(chunk_size=20),
     # Tests: a few steps of a tiny transformer (the ResNet-18 backbone is the smallest ACT accepts).
     "tiny": PretrainPreset(
         name="tiny",
@@ -242,17 +278,10 @@ PRESETS: dict[str, PretrainPreset] = {
         environment_state=True,
         steps=4,
         episodes=2,
+        policy={**PAPER.policy, "chunk_size": 10, "n_action_steps": 5, "dim_model": 32, "n_heads": 2,
+                "dim_feedforward": 64, "n_encoder_layers": 1, "use_vae": False, "dropout": 0.0,
+                "optimizer_lr": 1e-3, "optimizer_lr_backbone": 1e-3},
         batch_size=4,
-        lr=1e-3,
-        lr_backbone=1e-3,
-        chunk_size=10,
-        n_action_steps=5,
-        dim_model=32,
-        n_heads=2,
-        dim_feedforward=64,
-        n_encoder_layers=1,
-        use_vae=False,
-        dropout=0.0,
         cache_items=True,
         log_freq=1,
         save_freq=1_000,
@@ -344,7 +373,7 @@ def pretrain(
         resume = False
     if resume:  # the interrupted run's hyperparameters and seed; only the total step count may change
         run = _read_json(last / "training_state" / RUN_FILE)
-        cfg, seed = PretrainPreset(**run["preset"]), run["seed"]
+        cfg, seed = PretrainPreset.from_record(run["preset"]), run["seed"]
         done = _read_json(last / "training_state" / "training_step.json")["step"]  # LeRobot's TRAINING_STEP
         if steps is not None and steps < done:
             raise ValueError(f"the checkpoint {last} is already at {done} steps: resume with steps >= {done} "

@@ -6,7 +6,7 @@ import re
 import shutil
 import subprocess
 import sys
-from dataclasses import replace
+from dataclasses import asdict, replace
 
 os.environ["HF_HUB_OFFLINE"] = "1"  # before huggingface_hub is imported: any download attempt fails loudly
 
@@ -27,7 +27,14 @@ from pacact_sb3.lerobot_bridge import (
     observation_to_batch,
     policy_features_from_dataset,
 )
-from pacact_sb3.pretrain import PRESETS, check_dataset_matches_env, get_preset, pretrain, training_dir
+from pacact_sb3.pretrain import (
+    PRESETS,
+    PretrainPreset,
+    check_dataset_matches_env,
+    get_preset,
+    pretrain,
+    training_dir,
+)
 
 ENV_ID = "MetalTouch-Contour-v0"
 
@@ -163,19 +170,46 @@ def test_unknown_preset_raises(state_dataset, tmp_path):
 
 def test_presets_follow_the_paper():
     paper, cpu = get_preset("paper"), PRESETS["cpu"]
-    assert (paper.vision_backbone, paper.n_encoder_layers, paper.dim_model) == ("resnet18", 4, 256)
-    assert (paper.chunk_size, paper.n_action_steps, paper.steps, paper.images) == (100, 10, 200_000, True)
-    assert (cpu.chunk_size, cpu.n_action_steps, cpu.dim_feedforward) == (100, 10, 1024)
+    assert [paper.policy_value(k) for k in ("vision_backbone", "n_encoder_layers", "dim_model")] == ["resnet18", 4, 256]
+    assert [paper.policy_value(k) for k in ("chunk_size", "n_action_steps", "use_vae")] == [100, 10, True]
+    assert (paper.steps, paper.images) == (200_000, True)
+    config = cpu.act_config({}, {})  # the overrides reach LeRobot's config; the rest is LeRobot's default
+    assert (config.dim_model, config.dim_feedforward, config.use_vae, config.optimizer_lr) == (256, 1024, False, 1e-4)
+    assert (config.chunk_size, config.n_action_steps, config.n_heads, config.kl_weight) == (100, 10, 8, 10.0)
     for preset in PRESETS.values():
-        assert preset.pretrained_backbone_weights is None  # never a download
+        assert preset.policy_value("pretrained_backbone_weights") is None  # never a download
         preset.act_config({}, {})  # a valid ACTConfig (features are checked by the policy, not the config)
 
 
 def test_cpu_k20_preset_is_the_cpu_preset_with_a_short_chunk():
     cpu, k20 = PRESETS["cpu"], get_preset("cpu_k20")
-    assert (k20.chunk_size, k20.n_action_steps, k20.steps) == (20, 10, 2_500)
+    assert [k20.policy_value(k) for k in ("chunk_size", "n_action_steps")] == [20, 10] and k20.steps == 2_500
     differs = {k for k, v in vars(k20).items() if vars(cpu)[k] != v}
-    assert differs == {"name", "chunk_size", "steps", "save_freq"}
+    assert differs == {"name", "policy", "steps", "save_freq"} and k20.policy == {**cpu.policy, "chunk_size": 20}
+
+
+def test_an_unknown_act_override_is_refused_by_name(state_dataset, tmp_path):
+    typo = PRESETS["tiny"].with_policy(dim_modle=64)
+    for build in (lambda: typo.act_config({}, {}), typo.lerobot_train_flags, lambda: typo.policy_value("dim_model"),
+                  lambda: pretrain(state_dataset, tmp_path / "act", preset=typo)):
+        with pytest.raises(ValueError, match="'dim_modle' is not a field of LeRobot's ACTConfig"):
+            build()
+    with pytest.raises(ValueError, match="'device' is set from the dataset"):
+        PRESETS["tiny"].with_policy(device="cuda").act_config({}, {})
+    assert not (tmp_path / "act").exists()
+
+
+def test_a_checkpoint_of_the_earlier_flat_preset_layout_resumes_with_the_same_act_config():
+    flat = {"name": "cpu", "images": False, "environment_state": True, "steps": 300, "episodes": 30,
+            "batch_size": 32, "lr": 1e-4, "lr_backbone": 1e-4, "weight_decay": 1e-4, "grad_clip_norm": 10.0,
+            "chunk_size": 100, "n_action_steps": 10, "temporal_ensemble_coeff": None, "vision_backbone": "resnet18",
+            "pretrained_backbone_weights": None, "dim_model": 256, "n_heads": 8, "dim_feedforward": 1024,
+            "n_encoder_layers": 4, "n_decoder_layers": 1, "use_vae": False, "latent_dim": 32,
+            "n_vae_encoder_layers": 4, "kl_weight": 10.0, "dropout": 0.1, "num_workers": 0, "cache_items": True,
+            "log_freq": 10, "save_freq": 100}  # what a training checkpoint recorded before the overrides
+    cpu = PRESETS["cpu"]
+    assert PretrainPreset.from_record(flat).act_config({}, {}) == cpu.act_config({}, {})
+    assert PretrainPreset.from_record(json.loads(json.dumps(asdict(cpu)))) == cpu
 
 
 def test_tiny_pretrain_on_progress_state_runs_in_the_env_it_was_recorded_in(tmp_path):
@@ -201,7 +235,8 @@ def test_tiny_pretrain_on_progress_state_runs_in_the_env_it_was_recorded_in(tmp_
 def test_pretrain_is_lerobot_train_bit_for_bit(state_dataset, tmp_path):
     """Same preset, dataset and seed: LeRobot's trainer and ``pretrain`` give the same weights (the state-only
     Contour BC gap of 72.7% vs 100% was ``dim_model`` 256 vs LeRobot's default 512, not the loop)."""
-    preset = replace(PRESETS["tiny"], images=False, dropout=0.1, steps=3)  # dropout: the RNG streams must agree
+    # dropout: the RNG streams must agree
+    preset = replace(PRESETS["tiny"], images=False, steps=3).with_policy(dropout=0.1)
     ours = pretrain(state_dataset, tmp_path / "ours", preset=preset, seed=3, num_threads=1, progress=False)
     theirs = tmp_path / "theirs"
     command = [sys.executable, "-c", "from lerobot.scripts.lerobot_train import main; main()",

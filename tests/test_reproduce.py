@@ -123,7 +123,8 @@ def test_paper_budget_is_the_papers_scale():
     paper = get_budget("paper")
     config = demo_config(paper, CONTOUR)  # what `pacact reproduce success --budget paper` runs
     preset = paper.preset(CONTOUR)
-    assert (config.demonstrations, preset.steps, preset.images, preset.use_vae) == (800, 200_000, True, True)
+    assert (config.demonstrations, preset.steps, preset.images) == (800, 200_000, True)
+    assert preset.policy_value("use_vae")  # the paper's CVAE
     assert config.pacact_seeds == config.eval_seeds == (22, 32, 42) and config.eval_episodes == 50
     run = zoo_run(paper, CONTOUR)
     chunk = n_action_steps(run)

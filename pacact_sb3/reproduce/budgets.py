@@ -107,7 +107,7 @@ class Budget:
         get_preset(self.latency_preset)
         get_diffusion_preset(self.diffusion_preset)
         get_diffusion_preset(self.latency_diffusion_preset)
-        if not get_preset(self.ablation_preset).use_vae:
+        if not get_preset(self.ablation_preset).policy_value("use_vae"):
             raise ValueError(f"budget {self.name}: the ablation preset needs use_vae=True (CVAE-retained actor)")
         if min(self.eval_episodes, self.validation_episodes, self.validation_freq, self.latency_decisions,
                self.final_window, self.smoothing, *self.scaling_demonstrations) < 1:
@@ -141,7 +141,7 @@ TINY = Budget(
     scaling_tasks=(CONTOUR,),
     scaling_demonstrations=(1, 2),
     scaling_seeds=(0,),
-    ablation_preset=replace(_TINY_ACT, name="tiny_cvae", use_vae=True),
+    ablation_preset=replace(_TINY_ACT, name="tiny_cvae").with_policy(use_vae=True),
     ablation_timesteps=16,
     ablation_validation_freq=8,
     ablation_validation_episodes=1,
@@ -172,7 +172,7 @@ CPU_BUDGET = Budget(
     scaling_tasks=(DIAMOND, CROSS, CONTOUR),
     scaling_demonstrations=(50, 100, 200, 400, 800),
     scaling_seeds=(0, 1),
-    ablation_preset=replace(CPU, name="cpu_cvae", use_vae=True),  # the cpu preset with ACT's CVAE (as the paper's)
+    ablation_preset=replace(CPU, name="cpu_cvae").with_policy(use_vae=True),  # the cpu preset with the paper's CVAE
     # 9 ablation runs + 2 sparse-reward runs of 6,000 chunks (half the zoo section's: the curves are flat after
     # ~3,000, README "The demo") fit ~1.5 h of 2 cores; 24 evaluations each, the last 5 (20%) the final window
     ablation_timesteps=6_000,
