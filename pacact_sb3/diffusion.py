@@ -13,8 +13,9 @@ from __future__ import annotations
 
 import json
 import os
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from pacact_envs.recording import RENDERING_FILE
 
@@ -25,35 +26,28 @@ from .lerobot_bridge import (
     rendering_settings,
     save_act_checkpoint,
 )
-from .pretrain import _train, preset_by_name, training_dir
+from .pretrain import PolicyPreset, _train, preset_by_name, training_dir
+
+if TYPE_CHECKING:
+    from lerobot.policies.diffusion.configuration_diffusion import DiffusionConfig
 
 MISSING_EXTRA = "LeRobot's DiffusionPolicy needs the diffusers package: pip install 'lerobot[diffusion]'"
 
 
 @dataclass(frozen=True)
-class DiffusionPreset:
-    """Every hyperparameter of one Diffusion Policy run (LeRobot ``DiffusionConfig`` fields + the loop's).
+class DiffusionPreset(PolicyPreset):
+    """Every hyperparameter of one Diffusion Policy run: the loop's here, the policy as overrides of LeRobot's
+    ``DiffusionConfig`` (``policy``).
 
     :param name: preset name.
     :param images: use the dataset's cameras as inputs.
     :param environment_state: use ``observation.environment_state`` as an input.
     :param steps: optimizer steps.
+    :param policy: ``DiffusionConfig`` field -> value, where the preset differs from LeRobot's default (e.g.
+        ``horizon``, ``n_action_steps``, ``down_dims``, ``noise_scheduler_type``, ``num_inference_steps``);
+        an unknown name raises ValueError when the config is built (:meth:`~.pretrain.PolicyPreset.check`).
     :param batch_size: samples per step.
-    :param lr: Adam learning rate (LeRobot: 1e-4).
     :param grad_clip_norm: gradient-norm clip (LeRobot's Adam preset: 10).
-    :param n_obs_steps: observations the policy is conditioned on.
-    :param horizon: actions denoised per decision.
-    :param n_action_steps: actions executed per decision.
-    :param down_dims: U-Net widths (LeRobot: 512, 1024, 2048).
-    :param kernel_size: U-Net convolution kernel.
-    :param n_groups: group-norm groups.
-    :param diffusion_step_embed_dim: timestep embedding size.
-    :param noise_scheduler_type: ``"DDPM"`` or ``"DDIM"``.
-    :param num_train_timesteps: diffusion steps of training.
-    :param num_inference_steps: denoising steps per decision (None: ``num_train_timesteps``).
-    :param crop_shape: image crop (None: the full image).
-    :param use_group_norm: group norm instead of batch norm in the ResNet (the original Diffusion Policy's choice
-        for a backbone trained from scratch; batch norm also fails on a 1 x 1 feature map of small images).
     :param num_workers: DataLoader worker processes.
     :param cache_items: keep every dataset item in memory after its first read (small datasets).
     :param log_freq: steps between loss logs.
@@ -64,62 +58,65 @@ class DiffusionPreset:
     images: bool
     environment_state: bool
     steps: int
+    policy: dict[str, Any] = field(default_factory=dict)
     batch_size: int = 64
-    lr: float = 1e-4
     grad_clip_norm: float = 10.0
-    n_obs_steps: int = 2
-    horizon: int = 16
-    n_action_steps: int = 8
-    down_dims: tuple[int, ...] = (512, 1024, 2048)
-    kernel_size: int = 5
-    n_groups: int = 8
-    diffusion_step_embed_dim: int = 128
-    noise_scheduler_type: str = "DDPM"
-    num_train_timesteps: int = 100
-    num_inference_steps: int | None = None
-    crop_shape: tuple[int, int] | None = None
-    use_group_norm: bool = True
     num_workers: int = 0
     cache_items: bool = False
     log_freq: int = 100
     save_freq: int = 5_000
 
-    def diffusion_config(self, input_features: dict, output_features: dict, device: str = "cpu"):
-        """LeRobot ``DiffusionConfig`` of this preset for the given features."""
-        from lerobot.configs.types import NormalizationMode
+    @staticmethod
+    def config_class() -> type[DiffusionConfig]:
         from lerobot.policies.diffusion.configuration_diffusion import DiffusionConfig
 
-        config = DiffusionConfig(
-            device=device, input_features=dict(input_features), output_features=dict(output_features),
-            n_obs_steps=self.n_obs_steps, horizon=self.horizon, n_action_steps=self.n_action_steps,
-            down_dims=self.down_dims, kernel_size=self.kernel_size, n_groups=self.n_groups,
-            diffusion_step_embed_dim=self.diffusion_step_embed_dim, noise_scheduler_type=self.noise_scheduler_type,
-            num_train_timesteps=self.num_train_timesteps, num_inference_steps=self.num_inference_steps,
-            crop_shape=self.crop_shape, use_group_norm=self.use_group_norm,
-            pretrained_backbone_weights=None,  # no download at construction
-            optimizer_lr=self.lr,
-        )
+        return DiffusionConfig
+
+    def diffusion_config(self, input_features: dict, output_features: dict, device: str = "cpu") -> DiffusionConfig:
+        """LeRobot ``DiffusionConfig`` of this preset for the given features
+        (:meth:`~.pretrain.PolicyPreset.policy_config`).
+
+        :param input_features: policy inputs (from :func:`.lerobot_bridge.policy_features_from_dataset`).
+        :param output_features: policy outputs (``action``).
+        :param device: torch device of the policy.
+        :raises ValueError: on an override that is not a ``DiffusionConfig`` field.
+        """
+        from lerobot.configs.types import NormalizationMode
+
+        config = self.policy_config(input_features, output_features, device)
         config.normalization_mapping = {**config.normalization_mapping, "ENV": NormalizationMode.MIN_MAX}
         return config
 
 
+# Where every preset differs from LeRobot's DiffusionConfig defaults.
+_DIFFUSION = {
+    "horizon": 16,  # 16 denoised, 8 executed actions: the original Diffusion Policy's (LeRobot: 64 and 32)
+    "n_action_steps": 8,
+    # Group norm instead of batch norm in the ResNet: the original Diffusion Policy's choice for a backbone trained
+    # from scratch; batch norm also fails on a 1 x 1 feature map of small images.
+    "use_group_norm": True,
+    "pretrained_backbone_weights": None,  # random init: ImageNet weights would be downloaded at construction
+}
+
 DIFFUSION_PRESETS: dict[str, DiffusionPreset] = {
     # Paper: 800 demonstrations, 200k steps, the two cameras; LeRobot's DiffusionPolicy defaults otherwise
-    # (U-Net 512-1024-2048, DDPM 100 steps, horizon 16, 8 executed actions). A GPU job.
-    "paper": DiffusionPreset(name="paper", images=True, environment_state=False, steps=200_000, crop_shape=None,
+    # (U-Net 512-1024-2048, DDPM 100 steps, lr 1e-4). A GPU job.
+    "paper": DiffusionPreset(name="paper", images=True, environment_state=False, steps=200_000, policy=_DIFFUSION,
                              num_workers=4, log_freq=200, save_freq=20_000),
     # 2 CPU cores: state-only inputs (as the cpu ACT preset), a small U-Net (64-128-256, 4.0M parameters) and DDIM
     # with 10 denoising steps at inference. Not trained at this budget yet (no session time left once diffusers
     # was installed); the U-Net alone, timed on the shared cores (load ~9, one thread): 0.83 s per batch-64 step,
     # so ~40 min for 3,000 steps, and 33 ms per denoising step, ~0.33 s per 10-step decision.
-    "cpu": DiffusionPreset(name="cpu", images=False, environment_state=True, steps=3_000, down_dims=(64, 128, 256),
-                           diffusion_step_embed_dim=32, noise_scheduler_type="DDIM", num_inference_steps=10,
+    "cpu": DiffusionPreset(name="cpu", images=False, environment_state=True, steps=3_000,
+                           policy={**_DIFFUSION, "down_dims": (64, 128, 256), "diffusion_step_embed_dim": 32,
+                                   "noise_scheduler_type": "DDIM", "num_inference_steps": 10},
                            cache_items=True, log_freq=50, save_freq=500),
     # Tests: a few steps of a tiny U-Net.
-    "tiny": DiffusionPreset(name="tiny", images=False, environment_state=True, steps=2, batch_size=4, horizon=8,
-                            n_action_steps=4, down_dims=(16, 32), n_groups=4, diffusion_step_embed_dim=8,
-                            noise_scheduler_type="DDIM", num_train_timesteps=10, num_inference_steps=2,
-                            cache_items=True, log_freq=1, save_freq=1_000),
+    "tiny": DiffusionPreset(name="tiny", images=False, environment_state=True, steps=2,
+                            policy={**_DIFFUSION, "horizon": 8, "n_action_steps": 4, "down_dims": (16, 32),
+                                    "n_groups": 4, "diffusion_step_embed_dim": 8, "noise_scheduler_type": "DDIM",
+                                    "num_train_timesteps": 10, "num_inference_steps": 2},
+                            batch_size=4, cache_items=True, log_freq=1, save_freq=1_000),
 }
 
 
@@ -133,7 +130,7 @@ def diffusion_available() -> bool:
 def get_diffusion_preset(preset: str | DiffusionPreset) -> DiffusionPreset:
     """A preset by name (or the preset itself).
 
-    :raises ValueError: on an unknown name.
+    :raises ValueError: on an unknown name, or an override that is not a ``DiffusionConfig`` field.
     """
     return preset_by_name(DIFFUSION_PRESETS, preset, "diffusion")
 

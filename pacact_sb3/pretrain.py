@@ -289,22 +289,23 @@ PRESETS: dict[str, PretrainPreset] = {
 }
 
 
-def preset_by_name(presets: dict[str, Any], preset: Any, kind: str) -> Any:
-    """``presets[preset]`` for a name, or ``preset`` itself when it is already a preset of that table's type.
+def preset_by_name(presets: dict[str, PolicyPreset], preset: str | PolicyPreset, kind: str) -> Any:
+    """``presets[preset]`` for a name, or ``preset`` itself when it is already a preset of that table's type;
+    its ``policy`` overrides checked (:meth:`PolicyPreset.check`).
 
-    :raises ValueError: on an unknown name (``kind`` names the table in the message).
+    :raises ValueError: on an unknown name (``kind`` names the table in the message) or override.
     """
-    if not isinstance(preset, str):
-        return preset
-    if preset not in presets:
-        raise ValueError(f"unknown {kind} preset {preset!r}; known: {sorted(presets)}")
-    return presets[preset]
+    if isinstance(preset, str):
+        if preset not in presets:
+            raise ValueError(f"unknown {kind} preset {preset!r}; known: {sorted(presets)}")
+        preset = presets[preset]
+    return preset.check()
 
 
 def get_preset(preset: str | PretrainPreset) -> PretrainPreset:
     """Return a pretrain preset by name (or the preset itself).
 
-    :raises ValueError: on an unknown name.
+    :raises ValueError: on an unknown name, or an override that is not an ``ACTConfig`` field.
     """
     return preset_by_name(PRESETS, preset, "pretrain")
 
@@ -351,7 +352,8 @@ def pretrain(
     :param num_threads: torch CPU threads (default: torch's, one per core).
     :param progress: show a tqdm progress bar.
     :return: ``out_dir``.
-    :raises ValueError: on an unknown preset, bad ``steps``, or a dataset that does not match ``env_id``.
+    :raises ValueError: on an unknown preset or ``ACTConfig`` override, bad ``steps``, or a dataset that does not
+        match ``env_id``.
     :raises FileNotFoundError: if ``dataset_root`` is not a LeRobot dataset.
     :raises FileExistsError: if ``out_dir`` exists (without ``overwrite``), or training checkpoints exist
         and neither ``resume`` nor ``overwrite`` is set.

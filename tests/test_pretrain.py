@@ -21,6 +21,7 @@ from lerobot.policies.factory import make_pre_post_processors
 from pacact_envs.recording import record_dataset
 from safetensors.torch import load_file
 
+from pacact_sb3.diffusion import get_diffusion_preset
 from pacact_sb3.lerobot_bridge import (
     env_kwargs_from_features,
     load_act_checkpoint,
@@ -197,6 +198,17 @@ def test_an_unknown_act_override_is_refused_by_name(state_dataset, tmp_path):
     with pytest.raises(ValueError, match="'device' is set from the dataset"):
         PRESETS["tiny"].with_policy(device="cuda").act_config({}, {})
     assert not (tmp_path / "act").exists()
+
+
+def test_diffusion_presets_are_overrides_of_lerobots_config():
+    cpu = get_diffusion_preset("cpu")
+    config = cpu.diffusion_config({}, {})
+    assert (config.horizon, config.n_action_steps, config.down_dims, config.noise_scheduler_type) == (
+        16, 8, (64, 128, 256), "DDIM")
+    assert config.use_group_norm and config.pretrained_backbone_weights is None and config.kernel_size == 5
+    assert cpu.policy_value("num_train_timesteps") == 100  # LeRobot's default
+    with pytest.raises(ValueError, match="'horizn' is not a field of LeRobot's DiffusionConfig"):
+        get_diffusion_preset(cpu.with_policy(horizn=32))
 
 
 def test_a_checkpoint_of_the_earlier_flat_preset_layout_resumes_with_the_same_act_config():
