@@ -54,10 +54,12 @@ def test_paper_defaults_unchanged():
     with open("zoo_configs/pac_ppo.yml") as f:
         paper = yaml.safe_load(f)["MetalTouch-Contour-v0"]
     assert "normalize_values" not in paper and "noise_space" not in paper["policy_kwargs"]
+    assert "noise_correlation" not in paper["policy_kwargs"]  # the paper's diagonal Gaussian
     assert "log_std_init=-5.5" in paper["policy_kwargs"] and paper["learning_rate"] == 1e-6
     with open(ZOO_CPU) as f:
         cpu = yaml.safe_load(f)["MetalTouch-Contour-v0"]
     assert "noise_space='normalized'" in cpu["policy_kwargs"] and cpu["normalize_values"] is True
+    assert "noise_correlation=0.9" in cpu["policy_kwargs"]  # the measured cpu deviation (README, lead 7)
 
 
 def test_bad_option_values_are_refused(state_ckpt):

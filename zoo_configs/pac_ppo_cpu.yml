@@ -29,8 +29,12 @@ MetalTouch-Contour-v0: &metal_touch
   cut_short: executed             # the chunk-level MDP's meaning (the default): only executed actions in log pi
   # sigma in the checkpoint's normalised action units (x the demonstrations' action std per joint), not rad:
   # env-unit log sigma -5.0 put 11x its demonstrated spread of noise on wrist_2 and force spikes in 96% of
-  # stochastic episodes (return variance 96% force penalty); normalised -2.5 keeps rollouts near the BC policy
-  policy_kwargs: "dict(log_std_init=-2.5, noise_space='normalized', critic_lr_scale=10.0)"
+  # stochastic episodes (return variance 96% force penalty); normalised -2.5 keeps rollouts near the BC policy.
+  # noise_correlation 0.9 (AR(1) along the chunk, not in the paper): with independent noise the sampled policy's
+  # success came from the noise's step-to-step jitter (97% sampled vs 81% for its mean; the same models sampled
+  # with correlated noise 80-82%), which the deployed mean cannot copy; with it the Contour final means rose from
+  # 77.8% +- 3.3% to 88.9% +- 6.0% on the 150 test episodes (same seeds; README, "Why post-training did not converge")
+  policy_kwargs: "dict(log_std_init=-2.5, noise_space='normalized', critic_lr_scale=10.0, noise_correlation=0.9)"
 
 MetalTouch-Diamond-v0:
   <<: *metal_touch
