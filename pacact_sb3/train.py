@@ -44,7 +44,7 @@ from .lerobot_bridge import check_rendering, resolve_checkpoint
 from .metrics import VALIDATION_SEED, force_safety_stats, task_metrics
 from .pac_ppo import PACPPO
 from .zoo import build_run
-from .zoo_train import register
+from .zoo_train import _policy_kwargs, register
 
 ALGOS = {"pac_ppo": PACPPO}
 
@@ -156,7 +156,12 @@ def _check_same_hyperparameters(run_dir: Path, hyperparams: dict[str, Any]) -> N
     """
     saved = yaml.safe_load((run_dir / "config.yml").read_text()).get("hyperparams", {})
     keys = sorted((set(saved) | set(hyperparams)) - {"n_timesteps"})
-    changed = [f"{k}: {saved.get(k)!r} -> {hyperparams.get(k)!r}" for k in keys if saved.get(k) != hyperparams.get(k)]
+
+    def value(config: dict[str, Any], key: str) -> Any:  # the zoo writes policy_kwargs as a string, -params a dict
+        return _policy_kwargs(config[key]) if key == "policy_kwargs" and key in config else config.get(key)
+
+    changed = [f"{k}: {saved.get(k)!r} -> {hyperparams.get(k)!r}" for k in keys
+               if value(saved, k) != value(hyperparams, k)]
     if changed:
         raise ValueError(f"{run_dir} was started with other hyperparameters ({'; '.join(changed)}): resume it "
                          "with the same -conf/-params, or start a new run (another -f or --seed)")

@@ -155,6 +155,19 @@ def test_finished_run_is_left_alone_and_changed_hyperparameters_are_refused(conf
     assert longer.num_timesteps == 24 and longer._n_updates == 3  # continued from the final model
 
 
+def test_resume_compares_policy_kwargs_by_value_not_by_spelling(tiny_conf, tmp_path):
+    """The zoo writes policy_kwargs as a string, ``-params`` gives a dict: the same values resume."""
+    conf = tiny_conf(learning_rate=1e-4, policy_kwargs="dict(log_std_init=-3.0)")
+    ckpt = make_tiny_checkpoint(tmp_path / "act", **STATE_ONLY)
+    _run(conf, ckpt, tmp_path / "logs", save_freq=0)
+    longer = _run(conf, ckpt, tmp_path / "logs", save_freq=0, n_timesteps=24,
+                  params={"policy_kwargs": {"log_std_init": -3.0}})
+    assert PACPPO.load(longer).num_timesteps == 24
+    with pytest.raises(ValueError, match="policy_kwargs"):
+        _run(conf, ckpt, tmp_path / "logs", save_freq=0, n_timesteps=32,
+             params={"policy_kwargs": {"log_std_init": -2.0}})
+
+
 @pytest.mark.parametrize("steps", [0, -5])
 def test_non_positive_step_counts_are_refused(conf, tmp_path, steps):
     with pytest.raises(ValueError, match="positive"):
