@@ -6,7 +6,8 @@
 
 MetalTouch-Contour-v0: &metal_touch
   n_envs: 4                       # paper 16: 2 cores
-  n_timesteps: !!float 1.2e4      # 1.2e4 chunks x 10 = 1.2e5 control steps (paper ~3.2e5); ~35 min for 3 seeds at once
+  n_timesteps: !!float 2.4e4      # 2.4e4 chunks x 10 = 2.4e5 control steps (paper ~3.2e5): Contour's final models
+                                  # 88.9% +- 6.0% at 1.2e4, 97.6% +- 1.4% at 2.4e4 (the validation curves still rose)
   policy: 'ACTPolicy'
   n_steps: 64                     # one 512-step episode per env per rollout, as in the paper preset
   batch_size: 32                  # paper
@@ -38,6 +39,7 @@ MetalTouch-Contour-v0: &metal_touch
 
 MetalTouch-Diamond-v0:
   <<: *metal_touch
+  n_timesteps: !!float 1.2e4      # half of Contour's: BC + 10 points is reached at 1.2e4 (~20 min for 3 seeds at once)
   env_kwargs:
     cameras: []
     environment_state: true
@@ -48,6 +50,7 @@ MetalTouch-Diamond-v0:
 
 MetalTouch-Cross-v0:
   <<: *metal_touch
+  n_timesteps: !!float 1.2e4      # half of Contour's: BC + 10 points is reached at 1.2e4 (~20 min for 3 seeds at once)
   env_kwargs:
     cameras: []
     environment_state: true
