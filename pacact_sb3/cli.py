@@ -16,6 +16,8 @@ from pathlib import Path
 from .demo import DemoConfig
 from .metrics import PAPER_SEEDS, VALIDATION_SEED
 
+QUICK_TIMESTEPS = 12_000  # pacact demo --quick: chunk steps per seed
+
 # Errors in what the user gave (arguments, files, hyperparameters): exit status 2, like argparse's.
 BAD_INPUT_ERRORS: tuple[type[BaseException], ...] = (ValueError, FileNotFoundError, FileExistsError,
                                                      NotADirectoryError, IsADirectoryError, PermissionError)
@@ -165,16 +167,24 @@ def _export(args: argparse.Namespace) -> int:
     return 0
 
 
+def demo_config(args: argparse.Namespace) -> DemoConfig:
+    """The :class:`DemoConfig` of ``pacact demo``'s arguments (``--quick``: :data:`QUICK_TIMESTEPS`)."""
+    timesteps, validation_freq = args.timesteps, args.validation_freq
+    if args.quick:  # half the cpu preset's Contour budget, validated half as often
+        if timesteps is not None:
+            raise ValueError("--quick sets the PAC-ACT chunk steps itself: give --quick or --timesteps, not both")
+        timesteps, validation_freq = QUICK_TIMESTEPS, 2 * validation_freq
+    return DemoConfig(env_id=args.env, demonstrations=args.demonstrations, pretrain_preset=args.pretrain_preset,
+                      pretrain_steps=args.pretrain_steps,
+                      pacact_timesteps=timesteps, eval_episodes=args.episodes,
+                      eval_seeds=tuple(args.seeds), pacact_seeds=tuple(args.train_seeds),
+                      validation_freq=validation_freq, validation_episodes=args.validation_episodes)
+
+
 def _demo(args: argparse.Namespace) -> int:
     from .demo import run_demo
 
-    config = DemoConfig(env_id=args.env, demonstrations=args.demonstrations, pretrain_preset=args.pretrain_preset,
-                        pretrain_steps=args.pretrain_steps,
-                        pacact_timesteps=args.timesteps, eval_episodes=args.episodes,
-                        eval_seeds=tuple(args.seeds), pacact_seeds=tuple(args.train_seeds),
-                        validation_freq=args.validation_freq,
-                        validation_episodes=args.validation_episodes)
-    run_demo(args.out, config, results_dir=args.results)
+    run_demo(args.out, demo_config(args), results_dir=args.results)
     return 0
 
 
@@ -327,7 +337,8 @@ def build_parser() -> argparse.ArgumentParser:
         help="the whole pipeline on one Metal Touch task at CPU scale: BC vs PAC-ACT's final models, report",
         formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog=(
-            "examples:\n  pacact demo --out runs/demo      # Contour, ~30 min on 2 CPU cores; rerun to resume\n"
+            "examples:\n  pacact demo --out runs/demo      # Contour, 2.4e4 chunks a seed, ~1 h on 2 cores; resumable\n"
+            "  pacact demo --quick --out runs/quick   # 1.2e4 chunks, validated every 2,000 (~35 min)\n"
             "  pacact demo --env MetalTouch-Diamond-v0 --pretrain-preset cpu_k20 --out runs/diamond --results results\n"
             "Stages: collect -> pretrain -> evaluate BC -> PAC-ACT (3 seeds at once, validated) -> export the final\n"
             "models -> evaluate them (and each seed's best validated checkpoint, labelled) -> report."
@@ -343,6 +354,9 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--pretrain-steps", type=int, default=defaults.pretrain_steps, help="default: the preset's")
     demo.add_argument("--timesteps", type=int, default=defaults.pacact_timesteps,
                       help="PAC-ACT chunk steps per seed (default: zoo_configs/pac_ppo_cpu.yml's n_timesteps)")
+    demo.add_argument("--quick", action="store_true",
+                      help=f"{QUICK_TIMESTEPS} chunk steps per seed and half as many validations (Contour: "
+                           "88.9%% +- 6.0%% there against 97.6%% +- 1.4%% at the preset's 2.4e4, README)")
     demo.add_argument("--episodes", type=int, default=defaults.eval_episodes, help="evaluation episodes per seed")
     demo.add_argument("--seeds", type=int, nargs="+", default=list(defaults.eval_seeds), help="test evaluation seeds")
     demo.add_argument("--train-seeds", type=int, nargs="+", default=list(defaults.pacact_seeds),

@@ -117,3 +117,14 @@ def test_final_window_is_the_mean_of_the_last_fifth_of_trained_evaluations():
     history = np.array([[1000 * i, success, 0.0] for i, success in enumerate(successes)])
     assert final_window(history) == pytest.approx((1.0 + 0.8) / 2)  # 10 trained evaluations -> the last 2
     assert final_window(history[:2]) == pytest.approx(0.7)  # at least one
+
+
+def test_demo_quick_halves_the_contour_budget_and_refuses_timesteps_beside_it(capsys):
+    from pacact_sb3.cli import QUICK_TIMESTEPS, build_parser, demo_config
+
+    full = demo_config(build_parser().parse_args(["demo"]))
+    quick = demo_config(build_parser().parse_args(["demo", "--quick"]))
+    assert full.pacact_timesteps is None  # the zoo section's n_timesteps
+    assert quick.pacact_timesteps == QUICK_TIMESTEPS and quick.validation_freq == 2 * full.validation_freq
+    assert main(["demo", "--quick", "--timesteps", "500", "--out", "unused"]) == 2
+    assert "--quick or --timesteps" in capsys.readouterr().err
