@@ -34,7 +34,8 @@ MetalTouch-Contour-v0: &metal_touch
   # noise_correlation 0.9 (AR(1) along the chunk, not in the paper): with independent noise the sampled policy's
   # success came from the noise's step-to-step jitter (97% sampled vs 81% for its mean; the same models sampled
   # with correlated noise 80-82%), which the deployed mean cannot copy; with it the Contour final means rose from
-  # 77.8% +- 3.3% to 88.9% +- 6.0% on the 150 test episodes (same seeds; README, "Why post-training did not converge")
+  # 77.8% +- 3.3% to 88.9% +- 6.0% on the 150 test episodes (same seeds), Diamond's 89.3% to 99.6%, Cross's 45.8% to
+  # 68.0% (README, "Why post-training did not converge", lead 7)
   policy_kwargs: "dict(log_std_init=-2.5, noise_space='normalized', critic_lr_scale=10.0, noise_correlation=0.9)"
 
 MetalTouch-Diamond-v0:
