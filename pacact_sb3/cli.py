@@ -337,7 +337,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="the whole pipeline on one Metal Touch task at CPU scale: BC vs PAC-ACT's final models, report",
         formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog=(
-            "examples:\n  pacact demo --out runs/demo      # Contour, 2.4e4 chunks a seed, ~25 min, resumable\n"
+            "examples:\n  pacact demo --out runs/demo      # Contour, 2.4e4 chunks a seed, ~35 min, resumable\n"
             "  pacact demo --quick --out runs/quick   # 1.2e4 chunks, validated every 2,000 (14 min)\n"
             "  pacact demo --env MetalTouch-Diamond-v0 --pretrain-preset cpu_k20 --out runs/diamond --results results\n"
             "Stages: collect -> pretrain -> evaluate BC -> PAC-ACT (3 seeds at once, validated) -> export the final\n"
