@@ -6,7 +6,9 @@ download), the same raw observation (two cameras rendered by the env). Rows, per
 * LeRobot ``predict_action_chunk`` with its processors (backbone once per camera);
 * the PyTorch actor (:class:`~pacact_sb3.networks.ACTChunkActor`, what ``pacact eval`` runs for a PAC-ACT zip);
 * the same graph in PyTorch with the batch norms folded and both cameras in one backbone call (ablation);
-* the ONNX file of ``pacact export --format onnx`` run by ONNX Runtime (the fast path).
+* the ONNX file of ``pacact export --format onnx`` run by ONNX Runtime (the fast path);
+* the deployed PyTorch graph in CPU bfloat16 autocast (``pacact eval --bf16``): a separate, labelled option,
+  not exact; its max |Δ| is printed beside it.
 
 Latencies are interleaved round-robin so load from other processes hits every row alike; peak RSS is measured
 in a fresh process per row (imports, then load + the same decisions on an observation of the same shapes).
@@ -37,7 +39,8 @@ from pacact_sb3.networks import build_actor
 from pacact_sb3.pretrain import PRESETS
 
 CAMERAS = ("front", "wrist")
-ROWS = ("LeRobot ACT (+processors)", "PyTorch actor", "PyTorch, folded + one backbone call", "ONNX Runtime")
+ROWS = ("LeRobot ACT (+processors)", "PyTorch actor", "PyTorch, folded + one backbone call", "ONNX Runtime",
+        "PyTorch deployed, bf16 autocast (not exact)")
 
 
 def make_checkpoint(out: Path, image_size: int) -> Path:
@@ -79,14 +82,15 @@ def decision_functions(ckpt: Path, onnx: Path, obs: dict[str, np.ndarray], rows=
     if ROWS[0] in rows:
         policy, pre, post = load_act_checkpoint(ckpt)
         fns[ROWS[0]] = lambda: post(policy.predict_action_chunk(pre(observation_to_batch(obs))))[0, :c].reshape(-1)
-    if ROWS[1] in rows or ROWS[2] in rows:
+    if any(row in rows for row in (ROWS[1], ROWS[2], ROWS[4])):
         actor = build_actor(ckpt, c)[0].eval()
         if ROWS[1] in rows:
             fns[ROWS[1]] = lambda: actor(tensors)[0]
-        if ROWS[2] in rows:
-            deployed = DeployedActor(actor).eval()
-            ordered = [tensors[k] for k in deployed.keys]
-            fns[ROWS[2]] = lambda: deployed(*ordered)[0]
+        for row, bf16 in ((ROWS[2], False), (ROWS[4], True)):
+            if row in rows:
+                deployed = DeployedActor(actor, bf16=bf16).eval()
+                ordered = [tensors[k] for k in deployed.keys]
+                fns[row] = lambda deployed=deployed, ordered=ordered: deployed(*ordered)[0]
     if ROWS[3] in rows:
         session = onnx_session(onnx, threads=torch.get_num_threads())
         feed = {k: v[None] for k, v in obs.items()}

@@ -64,6 +64,7 @@ def _collect(args: argparse.Namespace) -> int:
         cameras=args.cameras,
         visual_meshes=args.visual_meshes,
         progress_state=args.progress_state,
+        handle_state=args.handle_state,
     )
     print(summary)
     return 0
@@ -116,8 +117,13 @@ def _eval(args: argparse.Namespace) -> int:
         raise FileNotFoundError(f"no policy at {', '.join(missing)}")
     if args.stochastic and not any(Path(path).suffix == ".zip" for path in paths):
         raise UsageError("--stochastic samples a PAC-ACT .zip's chunks at its learnt σ: give one")
-    # every policy loads before any episode; --stochastic samples the zips (the others have no σ)
-    runners = [load_runner(path, device=args.device, stochastic=args.stochastic and Path(path).suffix == ".zip")
+    if args.bf16 and not any(Path(path).suffix == ".zip" for path in paths):
+        raise UsageError("--bf16 runs a PAC-ACT .zip's deployed actor in bfloat16: give one")
+    if args.bf16 and args.stochastic:
+        raise UsageError("--bf16 runs the deterministic mean; drop --stochastic")
+    # every policy loads before any episode; --stochastic and --bf16 apply to the zips (the others have no σ)
+    runners = [load_runner(path, device=args.device, stochastic=args.stochastic and Path(path).suffix == ".zip",
+                           bf16=args.bf16 and Path(path).suffix == ".zip")
                for path in paths]
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -228,6 +234,9 @@ def build_parser() -> argparse.ArgumentParser:
     collect.add_argument("--progress-state", action="store_true",
                          help="Metal Touch, with --environment-state: append the regions' touched flags (for "
                               "state-only policies on Diamond and Cross, whose states repeat)")
+    collect.add_argument("--handle-state", action="store_true",
+                         help="Square Assembly, with --environment-state: append the nut handle's position "
+                              "relative to the end effector (what the grasp steers by)")
     collect.add_argument("--visual-meshes", action="store_true",
                          help="render the arm with robosuite's detailed meshes (what zoo_configs/pac_ppo.yml "
                               "post-trains with); recorded with the dataset and checked at `pacact train`")
@@ -282,6 +291,9 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--stochastic", action="store_true",
                     help="sample PAC-ACT chunks from π_θ at the learnt σ (not the paper's protocol, which runs the "
                          "mean); reported as '<name> (sampled)'")
+    ev.add_argument("--bf16", action="store_true",
+                    help="run PAC-ACT zips' deployed actor in CPU bfloat16 autocast (faster where the CPU has BF16 "
+                         "units; not exact, README 'Deployed actor'); reported as '<name> (bf16)'")
     ev.set_defaults(func=_eval)
 
     tr = sub.add_parser(

@@ -67,24 +67,30 @@ def fold_frozen_batch_norms(module: nn.Module) -> nn.Module:
 
 
 class DeployedActor(nn.Module):
-    """μ_θ(s) for deployment: the actor's normalisation and ACT, batch norms folded, cameras in one backbone call.
+    """μ_θ(s) for deployment: the actor's normalisation and ACT, batch norms folded, cameras in one backbone call,
+    the ResNet in channels-last memory (all exact).
 
     :param actor: an :class:`~pacact_sb3.networks.ACTChunkActor` (copied; without the CVAE).
+    :param bf16: run the forward under CPU bfloat16 autocast (AMX / AVX-512 BF16 matrix units). Not exact: a
+        separate, labelled option (``pacact eval --bf16``); its measured error is in the README, "Deployed actor".
+        The ONNX export is always float32.
     """
 
-    def __init__(self, actor: ACTChunkActor) -> None:
+    def __init__(self, actor: ACTChunkActor, bf16: bool = False) -> None:
         super().__init__()
         if actor.keep_cvae:
             raise ValueError("the deployed actor is deterministic: export a model without keep_cvae")
         self.act = copy.deepcopy(actor.act).eval()
         if hasattr(self.act, "backbone"):
-            fold_frozen_batch_norms(self.act.backbone)
+            fold_frozen_batch_norms(self.act.backbone).to(memory_format=torch.channels_last)
         self.inputs, self.unnormalizer, self.n_action_steps = actor.inputs, actor.unnormalizer, actor.n_action_steps
         self.keys = list(actor.inputs.keys)
+        self.bf16 = bf16
 
     def forward(self, *observations: Tensor) -> Tensor:
         batch = self.inputs(dict(zip(self.keys, observations, strict=True)))
-        actions = predict_chunk(self.act, batch, self.n_action_steps, one_backbone_call=True)
+        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=self.bf16):
+            actions = predict_chunk(self.act, batch, self.n_action_steps, one_backbone_call=True).float()
         return unnormalize_action(self.unnormalizer, actions).flatten(1)  # env units
 
 

@@ -153,13 +153,17 @@ def env_kwargs_from_features(input_features: Mapping[str, PolicyFeature]) -> dic
 
     :param input_features: ``policy.config.input_features``.
     :return: ``{"cameras": (...), "environment_state": bool}`` plus ``"image_size"`` when there are cameras and
-        ``"progress_state": True`` for a Metal Touch policy (6 joints) whose environment state has 7 values.
+        ``"progress_state": True`` for a Metal Touch policy (6 joints) whose environment state has 7 values,
+        ``"handle_state": True`` for a Square Assembly policy (state 9) whose environment state has 10.
     """
     cameras = tuple(k.removeprefix(OBS_IMAGES_PREFIX) for k in input_features if k.startswith(OBS_IMAGES_PREFIX))
     kwargs: dict[str, Any] = {"cameras": cameras, "environment_state": OBS_ENV_STATE in input_features}
     metal_touch = OBS_STATE in input_features and tuple(input_features[OBS_STATE].shape) == (6,)  # Square: 9
     if metal_touch and OBS_ENV_STATE in input_features and tuple(input_features[OBS_ENV_STATE].shape) == (7,):
         kwargs["progress_state"] = True  # the part's position + the four regions' touched flags
+    square = OBS_STATE in input_features and tuple(input_features[OBS_STATE].shape) == (9,)
+    if square and OBS_ENV_STATE in input_features and tuple(input_features[OBS_ENV_STATE].shape) == (10,):
+        kwargs["handle_state"] = True  # the nut's pose + the handle's position relative to the end effector
     if cameras:
         sizes = {tuple(input_features[OBS_IMAGES_PREFIX + c].shape[1:]) for c in cameras}
         (size,) = sizes  # ACT needs all cameras at one shape

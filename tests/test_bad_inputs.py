@@ -160,6 +160,8 @@ def test_eval_checks_out_episodes_and_every_policy_before_any_episode(tmp_path, 
     err = cli_error(capsys, ["eval", "--env", ENV_ID, "--policy", str(state_ckpt), "--stochastic", "--out",
                              str(out)])
     assert "--stochastic" in err and ".zip" in err and not out.exists()
+    err = cli_error(capsys, ["eval", "--env", ENV_ID, "--policy", str(state_ckpt), "--bf16", "--out", str(out)])
+    assert "--bf16" in err and ".zip" in err and not out.exists()
 
 
 @pytest.mark.parametrize(("key", "value", "problem"), [

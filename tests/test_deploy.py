@@ -119,6 +119,15 @@ def test_onnx_export_of_a_zip_runs_like_the_zip(ckpt, observations, tmp_path):
     assert set(results) == {"actor", "model"}
     assert results["actor"]["per_episode"][0]["steps"] == results["model"]["per_episode"][0]["steps"] == 10
 
+    # --bf16: the deployed graph in bfloat16 autocast, labelled, close to the float32 chunk but not exact
+    bf16 = SB3Runner(tmp_path / "model.zip", bf16=True)
+    chunk = np.stack([bf16.act(observations[0])[0] for _ in range(5)])
+    assert bf16.name == "model (bf16)" and chunk.dtype == np.float32
+    np.testing.assert_allclose(chunk, model.predict(observations[0], deterministic=True)[0].reshape(5, 6), atol=0.05)
+    main(["eval", "--env", ENV_ID, "--policy", str(tmp_path / "model.zip"), "--bf16", "--episodes", "1", "--seeds",
+          "0", "--max-steps", "10", "--out", str(tmp_path / "eval_bf16")])
+    assert set(json.loads((tmp_path / "eval_bf16" / "results.json").read_text())) == {"model (bf16)"}
+
 
 def test_onnx_export_refuses_what_it_must_not_overwrite(ckpt, tmp_path):
     with pytest.raises(ValueError, match=r"\.onnx"):

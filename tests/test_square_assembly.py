@@ -267,10 +267,41 @@ def test_cli_collect_state_only(tmp_path, offline):
 
     root = tmp_path / "square"
     argv = ["collect", "--env", ENV_ID, "--episodes", "1", "--root", str(root), "--repo-id", "test/square"]
-    assert main([*argv, "--cameras", "--environment-state"]) == 0
+    assert main([*argv, "--cameras", "--environment-state", "--handle-state"]) == 0
     ds = LeRobotDataset("test/square", root=root)
     assert ds.meta.video_keys == [] and ds.fps == 20
-    assert tuple(ds[0]["observation.environment_state"].shape) == (7,)
+    assert tuple(ds[0]["observation.environment_state"].shape) == (10,)
+    assert ds.features["observation.environment_state"]["names"][7:] == [f"handle_minus_eef_{a}" for a in "xyz"]
+
+
+def test_handle_state_appends_the_handle_relative_to_the_eef(offline):
+    from lerobot.configs.types import FeatureType, PolicyFeature
+    from pacact_envs.recording import record_dataset
+
+    from pacact_sb3.lerobot_bridge import env_kwargs_from_features
+
+    env = gym.make(ENV_ID, cameras=(), environment_state=True, handle_state=True)
+    plain = gym.make(ENV_ID, cameras=(), environment_state=True)
+    try:
+        obs, _ = env.reset(seed=3)
+        expert = SquareAssemblyExpert(env, seed=0)
+        expert.reset()
+        for _ in range(20):  # the arm moves towards the handle: the relative position changes
+            state, u = obs["observation.environment_state"], env.unwrapped
+            np.testing.assert_allclose(state[7:], u.handle_position - u.eef_position, atol=1e-6)
+            obs, *_ = env.step(expert.act())
+        np.testing.assert_array_equal(plain.reset(seed=3)[0]["observation.environment_state"],
+                                      env.reset(seed=3)[0]["observation.environment_state"][:7])
+    finally:
+        env.close()
+        plain.close()
+    with pytest.raises(ValueError, match="environment_state"):
+        gym.make(ENV_ID, cameras=(), handle_state=True)
+    with pytest.raises(ValueError, match="handle_state needs a Square Assembly env"):
+        record_dataset("MetalTouch-Contour-v0", 1, "unused", environment_state=True, handle_state=True)
+    features = {"observation.state": PolicyFeature(type=FeatureType.STATE, shape=(9,)),
+                "observation.environment_state": PolicyFeature(type=FeatureType.ENV, shape=(10,))}
+    assert env_kwargs_from_features(features) == {"cameras": (), "environment_state": True, "handle_state": True}
 
 
 def test_record_bad_camera(tmp_path):

@@ -55,6 +55,7 @@ SQUARE_ASSEMBLY = EnvFamily(
     success_label="Success (nut on the peg)",
     progress_label="Progress stages reached (/4)",
     force_note=", Metal Touch's 60 N safety threshold",  # the paper's threshold, applied as is
+    handle_state=True,
 )
 _register(SQUARE_ASSEMBLY, "pacact_envs.square_assembly.env:SquareAssemblyEnv", SQUARE_EPISODE_STEPS,
           {SQUARE_ASSEMBLY_ID: {}})

@@ -74,6 +74,7 @@ class EnvFamily:
     :param progress_label: report row of the mean ``n_regions_touched``.
     :param force_note: appended to the force-safety table's header (where :data:`SAFETY_FORCE` is not its own).
     :param progress_state: its envs take ``progress_state=True``.
+    :param handle_state: its envs take ``handle_state=True``.
     """
 
     name: str
@@ -84,6 +85,7 @@ class EnvFamily:
     progress_label: str
     force_note: str = ""
     progress_state: bool = False
+    handle_state: bool = False
 
     def expert_class(self) -> type:
         module, name = self.expert.split(":")

@@ -115,6 +115,7 @@ def record_dataset(
     cameras: tuple[str, ...] | list[str] | None = None,
     visual_meshes: bool = False,
     progress_state: bool = False,
+    handle_state: bool = False,
 ) -> RecordingSummary:
     """Collect successful scripted-expert episodes of a Metal Touch task or Square Assembly into a LeRobotDataset v3.
 
@@ -141,6 +142,8 @@ def record_dataset(
         ``meta/pacact_rendering.json``.
     :param progress_state: Metal Touch: append the regions' touched flags to the environment state
         (``MetalTouchEnv(progress_state=True)``; needs ``environment_state``).
+    :param handle_state: Square Assembly: append the handle's position relative to the end effector to the
+        environment state (``SquareAssemblyEnv(handle_state=True)``; needs ``environment_state``).
     :return: a :class:`RecordingSummary`.
     :raises ValueError: on an unknown env id, ``episodes < 1`` or ``max_steps < 1``.
     :raises FileExistsError: if ``root`` exists and ``overwrite`` is False.
@@ -158,6 +161,9 @@ def record_dataset(
     if progress_state and not (family.progress_state and environment_state):
         having = " or ".join(sorted({f.name for f in ENV_FAMILIES.values() if f.progress_state}))
         raise ValueError(f"progress_state needs a {having} env and environment_state=True")
+    if handle_state and not (family.handle_state and environment_state):
+        having = " or ".join(sorted({f.name for f in ENV_FAMILIES.values() if f.handle_state}))
+        raise ValueError(f"handle_state needs a {having} env and environment_state=True")
     root = Path(root).expanduser().absolute()
     repo_id = repo_id or f"local/{env_id}"
     _check_root(root, overwrite)
@@ -189,6 +195,7 @@ def record_dataset(
             visual_meshes=visual_meshes,
             **({} if cameras is None else {"cameras": tuple(cameras)}),  # the env refuses an unknown camera
             **({"progress_state": True} if progress_state else {}),
+            **({"handle_state": True} if handle_state else {}),
         )
         features = env.unwrapped.lerobot_features()
         obs_keys = [k for k in features if k.startswith("observation.") and k != "observation.force"]

@@ -9,7 +9,7 @@ import gymnasium as gym
 import numpy as np
 import torch
 
-from ..deploy import OnnxRunner
+from ..deploy import DeployedActor, OnnxRunner
 from ..lerobot_bridge import (
     act_read_features,
     check_features_fit_env,
@@ -93,17 +93,22 @@ class SB3Runner:
         protocol; README, "Why post-training did not converge": on Contour the sampled policy succeeds more often
         than its mean).
     :param seed: seed of the sampling noise (one stream over the runner's episodes).
+    :param bf16: run the mean through :class:`~pacact_sb3.deploy.DeployedActor` in bfloat16 autocast (faster on
+        CPUs with BF16 matrix units, not exact; `` (bf16)`` added to the name). Deterministic chunks only.
     """
 
     def __init__(self, model, name: str | None = None, device: str = "cpu", stochastic: bool = False,
-                 seed: int = 0) -> None:
+                 seed: int = 0, bf16: bool = False) -> None:
+        if stochastic and bf16:
+            raise ValueError("bf16 runs the deployed mean; sampled chunks are float32 only")
         if isinstance(model, str | Path):
             name = name or Path(model).stem
             model = PACPPO.load(model, device=device)
         self.model = model
-        self.name = (name or "pacppo") + (" (sampled)" if stochastic else "")
+        self.name = (name or "pacppo") + (" (sampled)" if stochastic else "") + (" (bf16)" if bf16 else "")
         self.n_action_steps = int(model.policy.n_action_steps)
         self.stochastic, self._noise = stochastic, torch.Generator().manual_seed(seed)
+        self._bf16_actor = DeployedActor(model.policy.actor, bf16=True).eval() if bf16 else None
         self._queue: list[np.ndarray] = []
 
     def env_kwargs(self) -> dict:
@@ -125,7 +130,10 @@ class SB3Runner:
         if decided:  # the deterministic actor μ_θ(s) alone, as deployed (what model.predict returns, less its overhead)
             obs = {k: torch.as_tensor(v) for k, v in observation.items()}
             with torch.inference_mode():
-                chunk = self.model.policy.actor(obs)
+                if self._bf16_actor is not None:
+                    chunk = self._bf16_actor(*(obs[key][None] for key in self._bf16_actor.keys))
+                else:
+                    chunk = self.model.policy.actor(obs)
                 if self.stochastic:  # a ~ N(μ_θ(s), Σ) around that mean, the same distribution as in training
                     with torch.random.fork_rng(devices=[]):
                         torch.manual_seed(int(torch.randint(2**62, (), generator=self._noise)))
@@ -137,20 +145,23 @@ class SB3Runner:
 
 
 def load_runner(path: str | Path, device: str = "cpu", name: str | None = None,
-                stochastic: bool = False) -> LeRobotACTRunner | SB3Runner:
+                stochastic: bool = False, bf16: bool = False) -> LeRobotACTRunner | SB3Runner:
     """A runner for a LeRobot ACT or Diffusion Policy checkpoint folder (or ``lerobot-train`` output), a PAC-ACT
-    (SB3) ``.zip`` or an exported ``.onnx`` actor; ``stochastic`` (zips only: they hold a learnt σ) samples chunks."""
+    (SB3) ``.zip`` or an exported ``.onnx`` actor; ``stochastic`` (zips only: they hold a learnt σ) samples chunks,
+    ``bf16`` (zips only) runs the deployed mean in bfloat16."""
     path = Path(path)
     if not path.exists():
         raise FileNotFoundError(f"no policy at {path}")
     if stochastic and path.suffix != ".zip":
         raise ValueError(f"{path}: sampled chunks need a PAC-ACT .zip (its learnt σ); evaluate it without --stochastic")
+    if bf16 and path.suffix != ".zip":
+        raise ValueError(f"{path}: bf16 runs a PAC-ACT .zip's actor; evaluate it without --bf16")
     if path.is_dir():
         kind = json.loads((resolve_checkpoint(path) / "config.json").read_text()).get("type")
         runner = LeRobotDiffusionRunner if kind == "diffusion" else LeRobotACTRunner
         return runner(path, name=name, device=device)
     if path.suffix == ".zip":
-        return SB3Runner(path, name=name, device=device, stochastic=stochastic)
+        return SB3Runner(path, name=name, device=device, stochastic=stochastic, bf16=bf16)
     if path.suffix == ".onnx":
         return OnnxRunner(path, name=name)
     raise ValueError(f"{path} is neither a LeRobot checkpoint folder (config.json), a PAC-ACT .zip nor an .onnx actor")

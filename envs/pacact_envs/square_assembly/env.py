@@ -6,7 +6,8 @@ Panda arm, robosuite 1.5's default Panda composite controller (``BASIC`` with an
 Observation (LeRobot feature keys): ``observation.state`` (9, float32: eef position 3 m, eef quaternion 4
 (x, y, z, w, robosuite's ``robot0_eef_quat``), gripper finger qpos 2 m), ``observation.images.agentview`` and
 ``observation.images.eye_in_hand`` (H x W x 3 uint8, upright), optionally ``observation.environment_state`` (7:
-the square nut's position 3 and quaternion 4, x-y-z-w). Action: robosuite's 7-D delta action in [-1, 1]:
+the square nut's position 3 and quaternion 4, x-y-z-w; with ``handle_state`` 10: then the nut handle's position
+minus the end effector's, 3 m, base frame). Action: robosuite's 7-D delta action in [-1, 1]:
 ``[dx, dy, dz]`` (x 0.05 m), ``[dax, day, daz]`` (axis-angle, x 0.5 rad), both in the robot base frame (its
 axes are the world's), and the gripper (-1 open, +1 close).
 
@@ -46,6 +47,7 @@ CAMERA_NAMES = tuple(CAMERAS)
 CONTROL_FREQ = 20  # Hz, robomimic's setting
 STATE_NAMES = ("eef_x", "eef_y", "eef_z", "eef_qx", "eef_qy", "eef_qz", "eef_qw", "gripper_q0", "gripper_q1")
 ENV_STATE_NAMES = ("nut_x", "nut_y", "nut_z", "nut_qx", "nut_qy", "nut_qz", "nut_qw")
+HANDLE_STATE_NAMES = ("handle_minus_eef_x", "handle_minus_eef_y", "handle_minus_eef_z")
 ACTION_NAMES = ("dx", "dy", "dz", "dax", "day", "daz", "gripper")
 TASK_DESCRIPTION = "pick up the square nut by its handle and place it onto the square peg"
 # Progress stages behind info["n_regions_touched"] (Metal Touch's progress key, reused): each stage counts once it
@@ -159,6 +161,9 @@ class SquareAssemblyEnv(gym.Env):
         ``()`` gives the state-only variant (no renderer is created).
     :param image_size: square image side in pixels (robomimic: 84).
     :param environment_state: add ``observation.environment_state`` (nut position and quaternion).
+    :param handle_state: with ``environment_state``, append the handle's position relative to the end effector
+        (3, m, base frame): what the grasp approach steers by, otherwise a rotation of the nut's pose the policy
+        must learn (README, "Square Assembly").
     :param visual_meshes: draw the Panda arm and its mount with robosuite's detailed visual meshes (~30 ms per
         84 px frame in software rendering) instead of their collision meshes in grey (~6 ms); the gripper, nut,
         pegs and table always use their visual geoms.
@@ -181,6 +186,7 @@ class SquareAssemblyEnv(gym.Env):
         cameras: tuple[str, ...] | list[str] = CAMERA_NAMES,
         image_size: int = 84,
         environment_state: bool = False,
+        handle_state: bool = False,
         visual_meshes: bool = False,
         reward_shaping: bool = False,
         reward_mode: str = "sparse",
@@ -202,6 +208,8 @@ class SquareAssemblyEnv(gym.Env):
                 raise ValueError(f"{name} must be an integer in [16, 1024] pixels, got {size!r}")
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        if handle_state and not environment_state:
+            raise ValueError("handle_state=True appends to observation.environment_state: set environment_state")
         if reward_mode not in REWARD_MODES:
             raise ValueError(f"reward_mode must be one of {REWARD_MODES}, got {reward_mode!r}")
         if reward_mode == "shaped" and reward_shaping:
@@ -216,7 +224,7 @@ class SquareAssemblyEnv(gym.Env):
         # LeRobot feature names (lerobot_features reads them).
         self.feature_names = {
             "observation.state": STATE_NAMES,
-            "observation.environment_state": ENV_STATE_NAMES,
+            "observation.environment_state": ENV_STATE_NAMES + (HANDLE_STATE_NAMES if handle_state else ()),
             "action": ACTION_NAMES,
         }
 
@@ -275,7 +283,7 @@ class SquareAssemblyEnv(gym.Env):
                 0, 255, shape=(self.image_size, self.image_size, 3), dtype=np.uint8
             )
         if environment_state:
-            env_high = np.array([3, 3, 3, 1, 1, 1, 1], dtype=np.float32)
+            env_high = np.array([3, 3, 3, 1, 1, 1, 1] + [3, 3, 3] * handle_state, dtype=np.float32)
             obs_spaces["observation.environment_state"] = spaces.Box(-env_high, env_high, dtype=np.float32)
         self.observation_space = spaces.Dict(obs_spaces)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(7,), dtype=np.float32)
@@ -424,8 +432,12 @@ class SquareAssemblyEnv(gym.Env):
             # A fresh array either way: callers may keep or modify what they are given.
             obs[f"observation.images.{cam}"] = self._images[cam] if render else self._images[cam].copy()
         if "observation.environment_state" in self.observation_space.spaces:
-            nut = np.concatenate([rs[f"{self.nut.name}_pos"], rs[f"{self.nut.name}_quat"]])
-            obs["observation.environment_state"] = np.clip(nut, -3.0, 3.0).astype(np.float32)
+            nut = [rs[f"{self.nut.name}_pos"], rs[f"{self.nut.name}_quat"]]
+            space = self.observation_space["observation.environment_state"]
+            if space.shape[0] > len(ENV_STATE_NAMES):  # handle_state
+                nut.append(self.handle_position - self.eef_position)
+            state = np.clip(np.concatenate(nut), space.low, space.high)
+            obs["observation.environment_state"] = state.astype(np.float32)
         return obs
 
     def _prepare_rendering(self) -> mujoco.MjvOption:
