@@ -40,7 +40,7 @@ from pacact_sb3.pretrain import PRESETS
 
 CAMERAS = ("front", "wrist")
 ROWS = ("LeRobot ACT (+processors)", "PyTorch actor", "PyTorch, folded + one backbone call", "ONNX Runtime",
-        "PyTorch deployed, bf16 autocast (not exact)")
+        "PyTorch deployed, bf16 (not exact)")
 
 
 def make_checkpoint(out: Path, image_size: int) -> Path:

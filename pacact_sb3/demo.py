@@ -229,7 +229,8 @@ def run_demo(out: str | Path = "runs/demo", config: DemoConfig | None = None, zo
     stage("collect", dataset.exists(), lambda: print(record_dataset(
         cfg.env_id, demonstrations, dataset, seed=cfg.seed, variability=cfg.expert_variability,
         environment_state=preset.environment_state, cameras=None if preset.images else (),
-        progress_state=bool(env_kwargs.get("progress_state", False)), image_size=env_kwargs.get("image_size", 96),
+        progress_state=bool(env_kwargs.get("progress_state", False)),
+        handle_state=bool(env_kwargs.get("handle_state", False)), image_size=env_kwargs.get("image_size", 96),
         visual_meshes=bool(env_kwargs.get("visual_meshes", False)))))
     stage("pretrain", act_dir.exists(), lambda: pretrain(
         dataset, act_dir, preset=cfg.pretrain_preset, steps=cfg.pretrain_steps, resume=True, seed=cfg.seed,
