@@ -264,13 +264,14 @@ PRESETS: dict[str, PretrainPreset] = {
     # 0%); Cross 28%, 0% (training seed 1) and 2% (60 demonstrations): not reliable. README "BC on Diamond and
     # Cross", benchmarks/bc_diagnosis.py.
     "cpu_k20": replace(CPU, name="cpu_k20", steps=2_500, save_freq=500).with_policy(chunk_size=20),
-    # Square Assembly on 2 CPU cores (robosuite's delta actions at 20 Hz): the cpu preset with K=20 (c0=10 kept).
-    # K=100 (5 s of deltas) did not fit: 1000 steps on 50 demonstrations gave 0/50 successes (300: 0/50), K=20
-    # 8/50 at 1000 steps, 13/50 and 5/50 in two 2000-step runs (~4 min on 2 cores). 200 demonstrations at 2000
-    # steps (seed 0, 9.1 min on one shared thread): 3/30 validation episodes, no better than 50 (README, "Square
-    # Assembly"). Record without cameras, with the nut pose (pacact collect --env SquareAssembly-v0 ... --cameras
-    # --environment-state).
-    "square_cpu": replace(CPU, name="square_cpu", steps=2_000, episodes=50, save_freq=500).with_policy(chunk_size=20),
+    # Square Assembly on 2 CPU cores (robosuite's delta actions at 20 Hz): the cpu preset with K=20 (c0=10 kept) on
+    # 200 demonstrations for 6,000 steps (~17 min on one shared thread). K=100 (5 s of deltas) did not fit: 1000
+    # steps on 50 demonstrations gave 0/50. On 200 demonstrations (30 validation episodes, c0=10): 2,000 steps 10%,
+    # 4,000 16.7%, 6,000 33.3%, 8,000 6.7% (the same run, constant lr: success swings between checkpoints; README,
+    # "Square Assembly"). Record without cameras, with the nut pose (pacact collect --env SquareAssembly-v0 ...
+    # --cameras --environment-state).
+    "square_cpu": replace(CPU, name="square_cpu", steps=6_000, episodes=200,
+                          save_freq=2_000).with_policy(chunk_size=20),
     # Tests: a few steps of a tiny transformer (the ResNet-18 backbone is the smallest ACT accepts).
     "tiny": PretrainPreset(
         name="tiny",

@@ -62,8 +62,8 @@ MetalTouch-Cross-v0:
 # Measured figures: README, "Square Assembly"; results/SquareAssembly-v0/.
 SquareAssembly-v0:
   n_envs: 4                       # paper 16: 2 cores
-  n_timesteps: !!float 4e3        # 4e3 chunks x 8 = 3.2e4 control steps (paper budget ~3.2e5): what 3 seeds and
-                                  # their 150-episode tests fit in 2 hours of 2 shared cores (~17 min per seed)
+  n_timesteps: !!float 6e3        # 6e3 chunks x 8 = 4.8e4 control steps (paper budget ~3.2e5): what 3 seeds, their
+                                  # validations and 150-episode tests fit in 2 hours of 2 shared cores
   policy: 'ACTPolicy'
   n_steps: 64                     # 64 chunks: ~one 500-step episode per env per rollout
   batch_size: 32                  # paper
@@ -95,5 +95,6 @@ SquareAssembly-v0:
   # paper's log sigma -3.0 in action units: the rotation deltas' demonstrated std is 0.018 / 0.048 / 0.25, so
   # sigma 0.05 put 2.8x / 1.0x / 0.2x their spread of noise on them; measured with it (seeds 22, 32, 4096 chunks):
   # stochastic rollouts succeeded 4.6% / 0% against the deterministic BC's 10% on validation. Normalised -2.5
-  # (Metal Touch's) gives sigma 0.029 on the position deltas and <= 0.02 on the rotations
-  policy_kwargs: "dict(log_std_init=-2.5, noise_space='normalized', critic_lr_scale=10.0)"
+  # (Metal Touch's) gives sigma 0.029 on the position deltas and <= 0.02 on the rotations. noise_correlation 0.9 as
+  # Metal Touch (its measured effect above)
+  policy_kwargs: "dict(log_std_init=-2.5, noise_space='normalized', critic_lr_scale=10.0, noise_correlation=0.9)"

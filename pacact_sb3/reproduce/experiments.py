@@ -67,6 +67,7 @@ def collect(stages: Stages, name: str, root: Path, env_id: str, episodes: int, e
         env_id, episodes, tmp, repo_id=f"local/{root.name}", environment_state=environment_state,
         cameras=None if images else (), image_size=env_kwargs.get("image_size", 96),
         progress_state=bool(env_kwargs.get("progress_state", False)),
+        handle_state=bool(env_kwargs.get("handle_state", False)),
         visual_meshes=bool(env_kwargs.get("visual_meshes", False)))))
     return root
 
