@@ -1,0 +1,92 @@
+"""Square Assembly diagnostics behind the README's "Square Assembly" section, one subcommand each.
+
+``failures CKPT N``: how a LeRobot checkpoint's first N validation episodes end (progress stage, closest and final
+end-effector-to-handle distance, how far the nut moved, whether it is held). ``reward-terms CKPT N``: each shaped
+reward term summed per episode and its share of the return's variance. ``rl-mechanism LOGS C``: per PAC-ACT run
+of a ``pacact train`` log folder, the episodes it saw (c control steps per chunk) and its critic's explained
+variance, from the tensorboard logs::
+
+    OMP_NUM_THREADS=1 .venv/bin/python benchmarks/square_diagnosis.py failures runs/sq3/act200_4000 12
+    OMP_NUM_THREADS=1 .venv/bin/python benchmarks/square_diagnosis.py reward-terms runs/sq3/act200_6000_c8 16
+    .venv/bin/python benchmarks/square_diagnosis.py rl-mechanism runs/exp/Square/logs 8
+"""
+
+from __future__ import annotations
+
+import argparse
+import glob
+
+import gymnasium as gym
+import numpy as np
+import pacact_envs  # noqa: F401  (registers the env ids)
+import torch
+
+from pacact_sb3.evaluation.rollout import episode_seeds
+from pacact_sb3.evaluation.runners import LeRobotACTRunner
+from pacact_sb3.metrics import VALIDATION_SEED
+
+ENV_ID = "SquareAssembly-v0"
+
+
+def episodes(checkpoint: str, n: int, **env_kwargs):
+    """Yield ``(env, infos)`` after each of the checkpoint's first ``n`` validation episodes (deterministic)."""
+    runner = LeRobotACTRunner(checkpoint)
+    env = gym.make(ENV_ID, **{**runner.env_kwargs(), **env_kwargs})
+    for seed in episode_seeds([VALIDATION_SEED], n):
+        obs, _ = env.reset(seed=seed)
+        runner.reset()
+        infos, start = [], env.unwrapped.nut_position.copy()
+        for _ in range(env.unwrapped.spec.max_episode_steps or 500):
+            obs, _, terminated, truncated, info = env.step(runner.act(obs)[0])
+            infos.append((info, float(np.linalg.norm(env.unwrapped.handle_position - env.unwrapped.eef_position))))
+            if terminated or truncated:
+                break
+        yield env.unwrapped, infos, start
+
+
+def failures(checkpoint: str, n: int) -> None:
+    for i, (env, infos, start) in enumerate(episodes(checkpoint, n)):
+        distances = [d for _, d in infos]
+        print(f"episode {i}: steps {len(infos)}, success {bool(infos[-1][0]['is_success'])}, "
+              f"stage {max(info['n_regions_touched'] for info, _ in infos)}, handle distance min "
+              f"{min(distances):.3f} / final {distances[-1]:.3f} m, nut moved "
+              f"{np.linalg.norm(env.nut_position[:2] - start[:2]):.3f} m, grasping {env.is_grasping()}")
+
+
+def reward_terms(checkpoint: str, n: int) -> None:
+    sums = [{key: sum(info["reward_terms"][key] for info, _ in infos) for key in infos[0][0]["reward_terms"]}
+            for _, infos, _ in episodes(checkpoint, n, reward_mode="shaped")]
+    returns = np.array([sum(s.values()) for s in sums])
+    print(f"return over {n} episodes: mean {returns.mean():.2f}, std {returns.std():.2f}")
+    for key in sums[0]:
+        term = np.array([s[key] for s in sums])
+        share = np.cov(term, returns)[0, 1] / returns.var(ddof=1)  # Cov(term, R) / Var(R): the shares sum to 1
+        print(f"  {key:<14} mean {term.mean():7.2f}  std {term.std():6.2f}  share of the return variance {share:5.2f}")
+
+
+def rl_mechanism(logs: str, chunk: int) -> None:
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    for run in sorted(glob.glob(f"{logs}/pac_ppo/*_s*")):
+        events = EventAccumulator(sorted(glob.glob(f"{run}/tb/PACPPO_*"))[-1])
+        events.Reload()
+        scalars = {tag: np.array([e.value for e in events.Scalars(tag)]) for tag in events.Tags()["scalars"]}
+        chunks = events.Scalars("rollout/ep_len_mean")[-1].step
+        length = scalars["rollout/ep_len_mean"].mean()  # control steps
+        print(f"{run.rsplit('/', 1)[1]}: {chunks} chunks, episodes ~{chunks * chunk / length:.0f} "
+              f"(mean length {length:.0f} steps), critic explained variance mean "
+              f"{scalars['train/explained_variance'].mean():.2f}, approx KL {scalars['train/approx_kl'].mean():.3f}")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("what", choices=("failures", "reward-terms", "rl-mechanism"))
+    parser.add_argument("source", help="a LeRobot checkpoint (failures, reward-terms) or a pacact train log folder")
+    parser.add_argument("n", type=int, help="validation episodes, or c (control steps per chunk) for rl-mechanism")
+    args = parser.parse_args()
+    torch.set_num_threads(1)
+    {"failures": failures, "reward-terms": reward_terms, "rl-mechanism": rl_mechanism}[args.what](args.source, args.n)
+
+
+if __name__ == "__main__":
+    main()
