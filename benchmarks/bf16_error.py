@@ -1,8 +1,8 @@
 """What ``pacact eval --bf16`` changes on a trained model: the chunk error and the episodes' outcome.
 
-Rolls the float32 deployed actor of a PAC-ACT zip out on deterministic episodes; at every decision the bfloat16
-actor (:class:`~pacact_sb3.deploy.DeployedActor` with ``bf16=True``) predicts on the same observation, and the
-largest |Δ| in env units is recorded. Then the bf16 actor is evaluated on the same episodes by itself (its own
+Rolls the float32 actor of a PAC-ACT zip out on deterministic episodes; at every decision the deployed actor
+(:class:`~pacact_sb3.deploy.DeployedActor`) predicts the chunk on the same observation in float32 and in bfloat16,
+and the largest |Δ| in env units is recorded. Then the bf16 actor is evaluated on the same episodes by itself (its own
 trajectories), so the success of both can be compared. Prints the figures; ``--out`` writes them as JSON::
 
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bf16_error.py --env MetalTouch-Contour-v0 \\
@@ -28,7 +28,8 @@ from pacact_sb3.evaluation.runners import SB3Runner
 
 def chunk_errors(runner: SB3Runner, env_id: str, seeds: list[int], max_steps: int) -> list[float]:
     """Largest |bf16 − float32| chunk entry (env units) per decision, along the float32 policy's episodes."""
-    bf16 = DeployedActor(runner.model.policy.actor, bf16=True).eval()
+    actor = runner.model.policy.actor
+    full, low = DeployedActor(actor).eval(), DeployedActor(actor, bf16=True).eval()
     env = gym.make(env_id, max_episode_steps=max_steps, **runner.env_kwargs())
     errors = []
     try:
@@ -38,10 +39,9 @@ def chunk_errors(runner: SB3Runner, env_id: str, seeds: list[int], max_steps: in
             for _ in range(max_steps):
                 action, decided = runner.act(obs)
                 if decided:
+                    inputs = [torch.as_tensor(obs[key])[None] for key in full.keys]
                     with torch.inference_mode():
-                        low = bf16(*(torch.as_tensor(obs[key])[None] for key in bf16.keys))[0].numpy()
-                    full = np.concatenate([action, *runner._queue])  # the chunk just decided, in order
-                    errors.append(float(np.abs(low - full).max()))
+                        errors.append(float((low(*inputs) - full(*inputs)).abs().max()))
                 obs, _, terminated, truncated, _ = env.step(action)
                 if terminated or truncated:
                     break

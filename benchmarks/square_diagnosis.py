@@ -29,7 +29,8 @@ ENV_ID = "SquareAssembly-v0"
 
 
 def episodes(checkpoint: str, n: int, **env_kwargs):
-    """Yield ``(env, infos)`` after each of the checkpoint's first ``n`` validation episodes (deterministic)."""
+    """Yield ``(env, [(info, handle distance)] per step, the nut's start position)`` after each of the
+    checkpoint's first ``n`` validation episodes (deterministic)."""
     runner = LeRobotACTRunner(checkpoint)
     env = gym.make(ENV_ID, **{**runner.env_kwargs(), **env_kwargs})
     for seed in episode_seeds([VALIDATION_SEED], n):

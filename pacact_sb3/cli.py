@@ -115,15 +115,16 @@ def _eval(args: argparse.Namespace) -> int:
     missing = [path for path in paths if not Path(path).exists()]
     if missing:
         raise FileNotFoundError(f"no policy at {', '.join(missing)}")
-    if args.stochastic and not any(Path(path).suffix == ".zip" for path in paths):
+    zips = {path for path in paths if Path(path).suffix == ".zip"}
+    if args.stochastic and not zips:
         raise UsageError("--stochastic samples a PAC-ACT .zip's chunks at its learnt σ: give one")
-    if args.bf16 and not any(Path(path).suffix == ".zip" for path in paths):
+    if args.bf16 and not zips:
         raise UsageError("--bf16 runs a PAC-ACT .zip's deployed actor in bfloat16: give one")
     if args.bf16 and args.stochastic:
         raise UsageError("--bf16 runs the deterministic mean; drop --stochastic")
     # every policy loads before any episode; --stochastic and --bf16 apply to the zips (the others have no σ)
-    runners = [load_runner(path, device=args.device, stochastic=args.stochastic and Path(path).suffix == ".zip",
-                           bf16=args.bf16 and Path(path).suffix == ".zip")
+    runners = [load_runner(path, device=args.device, stochastic=args.stochastic and path in zips,
+                           bf16=args.bf16 and path in zips)
                for path in paths]
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

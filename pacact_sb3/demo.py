@@ -63,6 +63,12 @@ class DemoConfig:
     parallel: bool = True  # seeds and test evaluations in worker processes; False: one after the other, here
 
 
+def recording_options(env_kwargs: dict) -> dict:
+    """``record_dataset`` arguments that record what a zoo section's env observes and renders."""
+    return {"image_size": env_kwargs.get("image_size", 96),
+            **{flag: bool(env_kwargs.get(flag, False)) for flag in ("progress_state", "handle_state", "visual_meshes")}}
+
+
 def _train_one(kwargs: dict) -> str:
     """One PAC-ACT seed in a worker process (one thread: the seeds share the cores)."""
     import torch
@@ -229,9 +235,7 @@ def run_demo(out: str | Path = "runs/demo", config: DemoConfig | None = None, zo
     stage("collect", dataset.exists(), lambda: print(record_dataset(
         cfg.env_id, demonstrations, dataset, seed=cfg.seed, variability=cfg.expert_variability,
         environment_state=preset.environment_state, cameras=None if preset.images else (),
-        progress_state=bool(env_kwargs.get("progress_state", False)),
-        handle_state=bool(env_kwargs.get("handle_state", False)), image_size=env_kwargs.get("image_size", 96),
-        visual_meshes=bool(env_kwargs.get("visual_meshes", False)))))
+        **recording_options(env_kwargs))))
     stage("pretrain", act_dir.exists(), lambda: pretrain(
         dataset, act_dir, preset=cfg.pretrain_preset, steps=cfg.pretrain_steps, resume=True, seed=cfg.seed,
         log_dir=out / "act_tb"))

@@ -15,7 +15,7 @@ import numpy as np
 import pacact_envs  # noqa: F401  (registers the env ids)
 
 from ..configs import packaged_config
-from ..demo import DemoConfig, run_demo, train_seeds, validation_history
+from ..demo import DemoConfig, recording_options, run_demo, train_seeds, validation_history
 from .budgets import CONTOUR, Budget
 from .stages import Stages, atomic_dir, write_result
 
@@ -65,10 +65,7 @@ def collect(stages: Stages, name: str, root: Path, env_id: str, episodes: int, e
 
     stages.run(name, root, lambda: atomic_dir(root, lambda tmp: record_dataset(
         env_id, episodes, tmp, repo_id=f"local/{root.name}", environment_state=environment_state,
-        cameras=None if images else (), image_size=env_kwargs.get("image_size", 96),
-        progress_state=bool(env_kwargs.get("progress_state", False)),
-        handle_state=bool(env_kwargs.get("handle_state", False)),
-        visual_meshes=bool(env_kwargs.get("visual_meshes", False)))))
+        cameras=None if images else (), **recording_options(env_kwargs))))
     return root
 
 

@@ -215,6 +215,7 @@ class SquareAssemblyEnv(gym.Env):
         if reward_mode == "shaped" and reward_shaping:
             raise ValueError("reward_shaping (robosuite's staged reward) applies to reward_mode='sparse' only")
         self.reward_mode = reward_mode
+        self.handle_state = bool(handle_state)
         self.reward_config = SquareRewardConfig.make(reward_config)
         self.image_size = int(image_size)
         self.render_size = int(render_size)
@@ -434,7 +435,7 @@ class SquareAssemblyEnv(gym.Env):
         if "observation.environment_state" in self.observation_space.spaces:
             nut = [rs[f"{self.nut.name}_pos"], rs[f"{self.nut.name}_quat"]]
             space = self.observation_space["observation.environment_state"]
-            if space.shape[0] > len(ENV_STATE_NAMES):  # handle_state
+            if self.handle_state:
                 nut.append(self.handle_position - self.eef_position)
             state = np.clip(np.concatenate(nut), space.low, space.high)
             obs["observation.environment_state"] = state.astype(np.float32)
