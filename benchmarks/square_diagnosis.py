@@ -1,12 +1,14 @@
 """Square Assembly diagnostics behind the README's "Square Assembly" section, one subcommand each.
 
 ``failures CKPT N``: how a LeRobot checkpoint's first N validation episodes end (progress stage, closest and final
-end-effector-to-handle distance, how far the nut moved, whether it is held). ``reward-terms CKPT N``: each shaped
+end-effector-to-handle distance, how far the nut moved, whether it is held). ``timeline CKPT N``: the step of each
+episode's grasp, missed grasp (fingers closed on nothing) and success. ``reward-terms CKPT N``: each shaped
 reward term summed per episode and its share of the return's variance. ``rl-mechanism LOGS C``: per PAC-ACT run
 of a ``pacact train`` log folder, the episodes it saw (c control steps per chunk) and its critic's explained
 variance, from the tensorboard logs::
 
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/square_diagnosis.py failures runs/sq3/act200_4000 12
+    OMP_NUM_THREADS=1 .venv/bin/python benchmarks/square_diagnosis.py timeline runs/sq3h/act200_6000_c8 30
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/square_diagnosis.py reward-terms runs/sq3/act200_6000_c8 16
     .venv/bin/python benchmarks/square_diagnosis.py rl-mechanism runs/exp/Square/logs 8
 """
@@ -26,6 +28,7 @@ from pacact_sb3.evaluation.runners import LeRobotACTRunner
 from pacact_sb3.metrics import VALIDATION_SEED
 
 ENV_ID = "SquareAssembly-v0"
+MISS_OPENING = 0.01  # m between the fingers: closed on nothing (the handle holds them ~0.02 apart)
 
 
 def episodes(checkpoint: str, n: int, **env_kwargs):
@@ -39,6 +42,7 @@ def episodes(checkpoint: str, n: int, **env_kwargs):
         infos, start = [], env.unwrapped.nut_position.copy()
         for _ in range(env.unwrapped.spec.max_episode_steps or 500):
             obs, _, terminated, truncated, info = env.step(runner.act(obs)[0])
+            info = {**info, "gripper_opening": env.unwrapped.gripper_opening}
             infos.append((info, float(np.linalg.norm(env.unwrapped.handle_position - env.unwrapped.eef_position))))
             if terminated or truncated:
                 break
@@ -65,6 +69,24 @@ def reward_terms(checkpoint: str, n: int) -> None:
         print(f"  {key:<14} mean {term.mean():7.2f}  std {term.std():6.2f}  share of the return variance {share:5.2f}")
 
 
+def timeline(checkpoint: str, n: int) -> None:
+    """When each episode grasps, when its fingers first close on nothing (a missed grasp), whether they open
+    again, and how many of the run's control steps come after a miss that nothing followed."""
+    wasted = total = 0
+    for i, (_, infos, _) in enumerate(episodes(checkpoint, n)):
+        grasp = next((t for t, (info, _) in enumerate(infos) if info["n_regions_touched"] >= 1), None)
+        miss = next((t for t, (info, _) in enumerate(infos[:grasp])
+                     if info["gripper_opening"] < MISS_OPENING), None)
+        reopened = miss is not None and any(info["gripper_opening"] > 0.04 for info, _ in infos[miss:])
+        success = next((t for t, (info, _) in enumerate(infos) if info["is_success"]), None)
+        total += len(infos)
+        if miss is not None and grasp is None:
+            wasted += len(infos) - miss
+        print(f"episode {i}: steps {len(infos)}, grasp at {grasp}, missed grasp at {miss} (opened again: "
+              f"{reopened}), success at {success}, stage {max(info['n_regions_touched'] for info, _ in infos)}")
+    print(f"control steps after a miss that no grasp followed: {wasted}/{total} ({wasted / total:.0%})")
+
+
 def rl_mechanism(logs: str, chunk: int) -> None:
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
@@ -81,12 +103,13 @@ def rl_mechanism(logs: str, chunk: int) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("what", choices=("failures", "reward-terms", "rl-mechanism"))
+    parser.add_argument("what", choices=("failures", "timeline", "reward-terms", "rl-mechanism"))
     parser.add_argument("source", help="a LeRobot checkpoint (failures, reward-terms) or a pacact train log folder")
     parser.add_argument("n", type=int, help="validation episodes, or c (control steps per chunk) for rl-mechanism")
     args = parser.parse_args()
     torch.set_num_threads(1)
-    {"failures": failures, "reward-terms": reward_terms, "rl-mechanism": rl_mechanism}[args.what](args.source, args.n)
+    commands = {"failures": failures, "timeline": timeline, "reward-terms": reward_terms, "rl-mechanism": rl_mechanism}
+    commands[args.what](args.source, args.n)
 
 
 if __name__ == "__main__":

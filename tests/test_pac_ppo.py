@@ -224,7 +224,9 @@ def test_sb3_runner_queues_chunks(state_ckpt, tmp_path):
     steps = [runner.act(obs) for _ in range(9)]
     assert [d for _, d in steps] == [True] + [False] * 7 + [True]
     np.testing.assert_allclose(np.stack([a for a, _ in steps[:8]]), expected, atol=1e-6)
-    result = evaluate(runner, ENV_ID, seeds=[0], episodes=1, max_steps=40, progress=False)
+    # a training horizon in env_kwargs (the Square zoo section's max_episode_steps) does not cut the evaluation
+    result = evaluate(runner, ENV_ID, seeds=[0], episodes=1, max_steps=40, env_kwargs={"max_episode_steps": 16},
+                      progress=False)
     assert len(result.episodes) == 1 and len(result.decision_seconds) == 5  # 40 steps / c=8
     env.close()
 

@@ -325,7 +325,8 @@ def test_zoo_square_sections_parse():
     assert paper.wrapper_specs == [("pacact_sb3.ChunkStepWrapper", {"n_action_steps": 8})]
     assert paper.algo_kwargs["learning_rate"](1.0) == pytest.approx(1e-6) and paper.algo_kwargs["n_epochs"] == 8
     cpu = build_run(configs / "pac_ppo_cpu.yml", ENV_ID, algo_cls=PACPPO)
-    assert cpu.env_kwargs == {"cameras": [], "environment_state": True, "reward_mode": "shaped"} and cpu.n_envs < 16
+    assert cpu.env_kwargs == {"cameras": [], "environment_state": True, "handle_state": True, "max_episode_steps": 256,
+                              "reward_mode": "shaped"} and cpu.n_envs < 16
     assert cpu.algo_kwargs["normalize_values"] and cpu.algo_kwargs["cut_short"] == "executed"
     assert paper.policy_kwargs["log_std_init"] == -3.0  # paper: delta actions, in action units
     assert cpu.policy_kwargs["log_std_init"] == -2.5 and cpu.policy_kwargs["noise_space"] == "normalized"
@@ -333,6 +334,7 @@ def test_zoo_square_sections_parse():
         assert run.algo_kwargs["beta1"] == 3.0 and run.algo_kwargs["beta2"] == 2.0
     env = cpu.env_wrapper(gym.make(ENV_ID, **cpu.env_kwargs))
     assert isinstance(env, ChunkStepWrapper) and env.action_space.shape == (7 * env.n_action_steps,)
+    assert env.spec.max_episode_steps == 256 and env.observation_space["observation.environment_state"].shape == (10,)
     env.close()
     assert default_max_steps(ENV_ID) == 500 and default_max_steps("MetalTouch-Contour-v0") == 600
 

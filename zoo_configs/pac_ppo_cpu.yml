@@ -83,8 +83,13 @@ SquareAssembly-v0:
                                   # gains (it replans more often): untrained, deterministic, 24.0% vs BC 17.3% on
                                   # the 150 test episodes (earlier 11/50 vs 5/50)
   env_kwargs:
-    cameras: []                   # state-only variant: eef pose + gripper, and the nut's pose
+    cameras: []                   # state-only variant: eef pose + gripper, the nut's pose
     environment_state: true
+    handle_state: true            # + the handle's position relative to the end effector (10-d): BC 48.7% vs 42.0%
+                                  # on the 150 test episodes, same 200 demonstrations and 6,000 steps
+    max_episode_steps: 256        # training horizon (evaluation keeps 500), not in the paper: 10 of the BC's 11
+                                  # validation successes end by step 240, one after a retry at 423; its failures run
+                                  # to 500 (benchmarks/square_diagnosis.py timeline), so 500 gave ~4 episodes/update
     reward_mode: shaped           # not in the paper (it gives no Square reward): one-time stage bonuses 1 each
                                   # (grasped, lifted, aligned, inserted), success +5, -0.01 / -0.1 per step above
                                   # 30 / 60 N (SquareRewardConfig). robosuite's sparse reward gave about one success

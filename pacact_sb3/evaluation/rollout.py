@@ -115,7 +115,8 @@ def evaluate(
 ) -> EvaluationResult:
     """Roll out ``runner`` deterministically on ``episodes`` episodes for each seed in ``seeds``.
 
-    :param max_steps: step limit of an episode (default: :func:`default_max_steps`).
+    :param max_steps: step limit of an episode (default: :func:`default_max_steps`); it replaces a
+        ``max_episode_steps`` in ``env_kwargs`` (a training horizon, as the Square zoo section sets).
     :param video_dir: where to write MP4s of the first ``video_episodes`` episodes (front camera).
     """
     check_env_id(env_id)
@@ -123,6 +124,7 @@ def evaluate(
         raise ValueError(f"evaluation needs episodes >= 1 and at least one seed, got {episodes} and {seeds}")
     max_steps = default_max_steps(env_id) if max_steps is None else int(max_steps)
     kwargs = {**runner.env_kwargs(), **(env_kwargs or {})}
+    kwargs.pop("max_episode_steps", None)  # a training horizon (zoo env_kwargs): evaluation's limit is max_steps
     if video_episodes:
         kwargs["render_mode"] = "rgb_array"
     try:
