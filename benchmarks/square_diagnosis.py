@@ -5,7 +5,8 @@ end-effector-to-handle distance, how far the nut moved, whether it is held). ``t
 episode's grasp, missed grasp (fingers closed on nothing) and success. ``reward-terms CKPT N``: each shaped
 reward term summed per episode and its share of the return's variance. ``rl-mechanism LOGS C``: per PAC-ACT run
 of a ``pacact train`` log folder, the episodes it saw (c control steps per chunk) and its critic's explained
-variance, from the tensorboard logs::
+variance, approx KL and stochastic rollout success, from the tensorboard logs (``--until N``: the first N chunk
+steps, to compare runs at one budget)::
 
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/square_diagnosis.py failures runs/sq3/act200_4000 12
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/square_diagnosis.py timeline runs/sq3h/act200_6000_c8 30
@@ -87,18 +88,26 @@ def timeline(checkpoint: str, n: int) -> None:
     print(f"control steps after a miss that no grasp followed: {wasted}/{total} ({wasted / total:.0%})")
 
 
-def rl_mechanism(logs: str, chunk: int) -> None:
+def rl_mechanism(logs: str, chunk: int, until: int | None = None) -> None:
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
     for run in sorted(glob.glob(f"{logs}/pac_ppo/*_s*")):
-        events = EventAccumulator(sorted(glob.glob(f"{run}/tb/PACPPO_*"))[-1])
-        events.Reload()
-        scalars = {tag: np.array([e.value for e in events.Scalars(tag)]) for tag in events.Tags()["scalars"]}
-        chunks = events.Scalars("rollout/ep_len_mean")[-1].step
+        series: dict[str, dict[int, float]] = {}  # tag -> step -> value, over every (resumed) part of the run
+        for part in sorted(glob.glob(f"{run}/tb/PACPPO_*")):
+            events = EventAccumulator(part)
+            events.Reload()
+            for tag in events.Tags()["scalars"]:
+                series.setdefault(tag, {}).update({e.step: e.value for e in events.Scalars(tag)
+                                                   if until is None or e.step <= until})
+        scalars = {tag: np.array([v for _, v in sorted(values.items())]) for tag, values in series.items()}
+        chunks = max(series["rollout/ep_len_mean"])
         length = scalars["rollout/ep_len_mean"].mean()  # control steps
+        success = scalars["rollout/success_rate"]
+        tenth = max(1, len(success) // 10)
         print(f"{run.rsplit('/', 1)[1]}: {chunks} chunks, episodes ~{chunks * chunk / length:.0f} "
               f"(mean length {length:.0f} steps), critic explained variance mean "
-              f"{scalars['train/explained_variance'].mean():.2f}, approx KL {scalars['train/approx_kl'].mean():.3f}")
+              f"{scalars['train/explained_variance'].mean():.2f}, approx KL {scalars['train/approx_kl'].mean():.3f}, "
+              f"rollout success first / last tenth {success[:tenth].mean():.2f} / {success[-tenth:].mean():.2f}")
 
 
 def main() -> None:
@@ -106,10 +115,11 @@ def main() -> None:
     parser.add_argument("what", choices=("failures", "timeline", "reward-terms", "rl-mechanism"))
     parser.add_argument("source", help="a LeRobot checkpoint (failures, reward-terms) or a pacact train log folder")
     parser.add_argument("n", type=int, help="validation episodes, or c (control steps per chunk) for rl-mechanism")
+    parser.add_argument("--until", type=int, help="rl-mechanism: only the first UNTIL chunk steps of each run")
     args = parser.parse_args()
     torch.set_num_threads(1)
     commands = {"failures": failures, "timeline": timeline, "reward-terms": reward_terms, "rl-mechanism": rl_mechanism}
-    commands[args.what](args.source, args.n)
+    commands[args.what](args.source, args.n, *([args.until] if args.what == "rl-mechanism" else []))
 
 
 if __name__ == "__main__":

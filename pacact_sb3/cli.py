@@ -357,7 +357,8 @@ def build_parser() -> argparse.ArgumentParser:
             "models -> evaluate them (and each seed's best validated checkpoint, labelled) -> report."
         ),
     )
-    demo.add_argument("--env", default=defaults.env_id, help="MetalTouch-{Contour,Diamond,Cross}-v0")
+    demo.add_argument("--env", default=defaults.env_id,
+                      help="MetalTouch-{Contour,Diamond,Cross}-v0; SquareAssembly-v0 with --pretrain-preset square_cpu")
     demo.add_argument("--out", default="runs/demo", help="run folder")
     demo.add_argument("--results", default=None, metavar="DIR",
                       help="also copy the report, summary.json and plots to DIR/<env id>/ (e.g. results)")

@@ -179,7 +179,8 @@ def _notes(cfg: DemoConfig, summary: dict, demonstrations: int, preset_name: str
         f"{summary['final_success_mean']:.1%} ± {summary['final_success_std']:.1%} over the training seeds "
         f"(BC {summary['bc_success']:.1%}); per seed " + ", ".join(f"{s}: {v:.1%}" for s, v in final.items()) + ".",
         f"Validation ({cfg.validation_episodes} deterministic episodes of seed {VALIDATION_SEED}, never a test "
-        f"episode, every {cfg.validation_freq} chunk steps; BC {summary['bc_validation_success']:.0%}): final-window "
+        f"episode, every {cfg.validation_freq} chunk steps; before any update "
+        f"{summary['bc_validation_success']:.0%}): final-window "
         f"mean (last {FINAL_WINDOW:.0%} of the evaluations) {summary['final_window_mean']:.1%} ± "
         f"{summary['final_window_std']:.1%}.",
         "Beside them, labelled, each seed's best validated checkpoint (`best_model.zip`, chosen on validation "

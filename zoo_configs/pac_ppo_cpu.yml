@@ -62,8 +62,8 @@ MetalTouch-Cross-v0:
 # Measured figures: README, "Square Assembly"; results/SquareAssembly-v0/.
 SquareAssembly-v0:
   n_envs: 4                       # paper 16: 2 cores
-  n_timesteps: !!float 6e3        # 6e3 chunks x 8 = 4.8e4 control steps (paper budget ~3.2e5): what 3 seeds, their
-                                  # validations and 150-episode tests fit in 2 hours of 2 shared cores
+  n_timesteps: !!float 2.4e4      # 2.4e4 chunks x 8 = 1.9e5 control steps (paper budget ~3.2e5), ~850 episodes at
+                                  # the 256-step horizon: 3 seeds at once take ~80 min on 2 cores (README)
   policy: 'ACTPolicy'
   n_steps: 64                     # 64 chunks: ~one 500-step episode per env per rollout
   batch_size: 32                  # paper

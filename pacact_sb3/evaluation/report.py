@@ -96,12 +96,14 @@ def plot_forces(results: list[EvaluationResult], out_dir: Path) -> list[Path]:
     return [distribution, efficiency]
 
 
-def plot_learning_curves(histories: dict[int, np.ndarray], bc_success: float, path: Path, title: str = "",
+def plot_learning_curves(histories: dict[int, np.ndarray], start_success: float, path: Path, title: str = "",
                          threshold: float = 0.95, ylabel: str = "validation success (%)") -> Path:
     """The paper's convergence figure: validation success against chunk steps for each training seed, their
-    mean ± std band, BC as a dashed line and the 95% threshold.
+    mean ± std band, the pretrained policy before any update as a dashed line and the 95% threshold.
 
     :param histories: per training seed, rows (chunk step, success rate, ...) of its validation evaluations.
+    :param start_success: validation success at step 0: the BC policy executing the wrapper's c actions per chunk
+        (the BC itself where c = c0, as on Metal Touch; Square executes 8 of its 10).
     """
     import matplotlib
 
@@ -117,7 +119,7 @@ def plot_learning_curves(histories: dict[int, np.ndarray], bc_success: float, pa
         mean, std = success.mean(0), success.std(0)
         ax.plot(steps[0], mean, "k-", lw=2, label="mean")
         ax.fill_between(steps[0], mean - std, mean + std, color="k", alpha=0.15, label="± std")
-    ax.axhline(100 * bc_success, color="tab:gray", ls="--", label="ACT (BC)")
+    ax.axhline(100 * start_success, color="tab:gray", ls="--", label="before any update (step 0)")
     ax.axhline(100 * threshold, color="tab:red", ls=":", label=f"{threshold:.0%}")
     ax.set(xlabel="chunk steps", ylabel=ylabel, ylim=(0, 102), title=title)
     ax.legend(loc="lower right", fontsize=8)
