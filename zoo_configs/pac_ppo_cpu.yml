@@ -58,7 +58,8 @@ MetalTouch-Cross-v0:
     progress_state: true          # not in the paper: Cross revisits the centre (with --preset cpu_k20, README)
 
 # Square Assembly (robosuite NutAssemblySquare, OSC delta actions at 20 Hz, 500-step horizon), state-only:
-# pairs with `pacact pretrain --preset square_cpu` on a dataset recorded with cameras=() and the nut pose.
+# pairs with `pacact pretrain --preset square_cpu` on a dataset recorded with cameras=(), the nut pose and handle_state
+# (`pacact collect --handle-state`; `pacact demo` records what this section observes).
 # Measured figures: README, "Square Assembly"; results/SquareAssembly-v0/.
 SquareAssembly-v0:
   n_envs: 4                       # paper 16: 2 cores
