@@ -11,6 +11,7 @@ import argparse
 import os
 import sys
 import tempfile
+from dataclasses import replace
 from pathlib import Path
 
 from .demo import DemoConfig
@@ -196,9 +197,12 @@ def _demo(args: argparse.Namespace) -> int:
 
 
 def _reproduce(args: argparse.Namespace) -> int:
-    from .reproduce import reproduce
+    from .reproduce import get_budget, reproduce
 
-    for report in reproduce(args.experiment, args.budget, args.out, envs=tuple(args.env) if args.env else None,
+    budget = get_budget(args.budget)
+    if args.scaling_seeds:
+        budget = replace(budget, scaling_seeds=tuple(args.scaling_seeds))
+    for report in reproduce(args.experiment, budget, args.out, envs=tuple(args.env) if args.env else None,
                             results_dir=args.results):
         print(f"report: {report}")
     return 0
@@ -400,6 +404,8 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--results", default=None, metavar="DIR", help="also copy each report to DIR/<experiment>/")
     rep.add_argument("--env", nargs="+", default=None,
                      help="only these tasks (success, before_after, data_scaling)")
+    rep.add_argument("--scaling-seeds", type=int, nargs="+", default=None, metavar="SEED",
+                     help="data_scaling: these pretraining seeds instead of the budget's (cpu: 0 1)")
     rep.set_defaults(func=_reproduce)
     return parser
 

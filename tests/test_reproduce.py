@@ -119,6 +119,17 @@ def test_rerun_skips_every_finished_stage(tiny_run, capsys):
     assert out.count("already done, skipped") >= 20
 
 
+def test_scaling_seeds_option_adds_a_seed_and_keeps_the_finished_one(tiny_run, tmp_path, capsys):
+    capsys.readouterr()
+    assert main(["reproduce", "data_scaling", "--budget", "tiny", "--out", str(tiny_run / "run"),
+                 "--scaling-seeds", "0", "1", "--results", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "pretrain MetalTouch-Contour-v0 n1 s0: already done" in out  # seed 0's stages are reused
+    data = json.loads((tmp_path / "data_scaling" / "data_scaling.json").read_text())
+    assert data["budget_settings"]["scaling_seeds"] == [0, 1]
+    assert all(set(p["per_seed"]) == {"0", "1"} for p in data["success"][CONTOUR].values())
+
+
 def test_paper_budget_is_the_papers_scale():
     paper = get_budget("paper")
     config = demo_config(paper, CONTOUR)  # what `pacact reproduce success --budget paper` runs
