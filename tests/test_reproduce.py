@@ -2,6 +2,10 @@
 
 import json
 import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pacact_envs  # noqa: F401  (registers the env ids)
@@ -17,6 +21,7 @@ from pacact_sb3.reproduce.plots import moving_average
 from pacact_sb3.reproduce.trajectory import uniform_by_arc_length
 
 torch.set_num_threads(1)
+ROOT = Path(__file__).parents[1]
 PROVENANCE = {"command", "commit", "machine", "date", "budget", "budget_settings", "stage_seconds", "wall_seconds"}
 STAGE_STARTED = re.compile(r"^\[\w+\] .* \.\.\.$", re.M)  # "[stage tag] name ..." : a stage that ran
 
@@ -54,6 +59,7 @@ def test_success_table_has_every_method(tiny_run):
     assert (row["Diffusion Policy"] is None) == (not diffusion_available())
     text = (tiny_run / "results" / "success" / "success.md").read_text()
     assert "Diffusion Policy" in text and "π0.5 left out" in text
+    assert (tiny_run / "results" / "success" / "success.png").stat().st_size > 0
 
 
 def test_before_after_compares_bc_with_the_final_models(tiny_run):
@@ -178,3 +184,30 @@ def test_diffusion_policy_trains_and_evaluates_like_act(tiny_run, tmp_path):
     assert isinstance(runner, LeRobotDiffusionRunner)
     result = evaluate(runner, CONTOUR, seeds=[42], episodes=1, max_steps=20, progress=False)
     assert len(result.episodes) == 1 and result.summary()["decisions"] >= 1
+
+
+@pytest.mark.skipif(not diffusion_available(), reason="LeRobot's diffusion extra (diffusers) is not installed")
+def test_success_table_from_separate_results(tiny_run, tmp_path):
+    """benchmarks/paper/success_from_results.py: the demo's summary and a `pacact eval` of Diffusion Policy on the
+    budget's test episodes give reproduce's success table; an evaluation on other episodes is refused."""
+    results = tmp_path / "results" / CONTOUR
+    results.mkdir(parents=True)
+    shutil.copy(tiny_run / "run" / "tasks" / CONTOUR / "report" / "summary.json", results / "summary.json")
+    dp = tiny_run / "run" / "tasks" / CONTOUR / "diffusion"
+    for name, seed in (("test", TINY.eval_seeds[0]), ("other", 7)):
+        assert main(["eval", "--env", CONTOUR, "--policy", str(dp), "--episodes", str(TINY.eval_episodes),
+                     "--seeds", str(seed), "--max-steps", "40", "--out", str(tmp_path / name)]) == 0
+
+    def script(evaluation: str) -> subprocess.CompletedProcess:
+        return subprocess.run([sys.executable, "benchmarks/paper/success_from_results.py", "--budget", "tiny",
+                               "--results", str(tmp_path / "results"), "--out", str(tmp_path / "report"),
+                               "--diffusion", f"{CONTOUR}={tmp_path / evaluation / 'results.json'}"],
+                              capture_output=True, text=True, cwd=ROOT)
+
+    assert script("test").returncode == 0
+    row = json.loads((tmp_path / "report" / "success.json").read_text())["tasks"][CONTOUR]
+    evaluated = json.loads((tmp_path / "test" / "results.json").read_text())
+    assert row["Diffusion Policy"] == next(iter(evaluated.values()))["success_rate"]
+    assert (tmp_path / "report" / "success.png").exists()
+    refused = script("other")
+    assert refused.returncode != 0 and "not the budget's" in refused.stderr

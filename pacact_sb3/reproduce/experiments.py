@@ -151,8 +151,6 @@ def _diffusion(stages: Stages, folder: Path, env_id: str, budget: Budget, progre
 
 def success(budget: Budget, out: Path, envs: tuple[str, ...], progress: bool = True) -> Path:
     """Item 1: ACT (BC), Diffusion Policy and PAC-ACT's final models on every task, the same test episodes."""
-    from ..diffusion import MISSING_EXTRA
-
     stages = Stages(out / "success", "success")
     rows: dict[str, dict] = {}
     demo_seconds: dict[str, float] = {}  # the tasks' demo stages
@@ -168,14 +166,28 @@ def success(budget: Budget, out: Path, envs: tuple[str, ...], progress: bool = T
             "episodes": summary["episodes"],
         }
         demo_seconds.update({f"{env_id}: {k}": v for k, v in summary["stage_seconds"].items()})
-    report = out / "success" / "report"
-    missing = None if all(r["Diffusion Policy"] is not None for r in rows.values()) else MISSING_EXTRA
+    return write_success(rows, out / "success" / "report", budget, stages, demo_seconds)
+
+
+def write_success(rows: dict[str, dict], report: Path, budget: Budget, stages: Stages,
+                  upstream: dict[str, float] | None = None, note: str = "") -> Path:
+    """``success.json``, ``success.md`` and ``success.png`` of per-task rows (``"ACT (BC)"``, ``"Diffusion Policy"``:
+    a success rate or None; ``"PAC-ACT"``: mean, std and per seed; ``"episodes"``).
+
+    :param note: a line added under the table (where the rows came from, when not from one run).
+    """
+    from ..diffusion import MISSING_EXTRA, diffusion_available
+    from .plots import plot_success
+
+    missing = None if diffusion_available() else MISSING_EXTRA
     write_result(report / "success.json", {"experiment": "success", "tasks": rows, "diffusion_missing": missing,
-                                           "pi05": "left out: needs a ~44 GB GPU"}, budget, stages, demo_seconds)
+                                           "pi05": "left out: needs a ~44 GB GPU", "note": note or None},
+                 budget, stages, upstream)
+    plot_success(rows, report / "success.png", f"Success across policies ({budget.name} budget)")
 
     def cell(value) -> str:
         if value is None:
-            return "not run (no diffusers)"
+            return "not run"
         return f"{value['mean']:.1%} ± {value['std']:.1%}" if isinstance(value, dict) else f"{value:.1%}"
 
     header = "| Method | " + " | ".join(rows) + " |\n|---|" + "---|" * len(rows) + "\n"
@@ -186,7 +198,8 @@ def success(budget: Budget, out: Path, envs: tuple[str, ...], progress: bool = T
         f"# Success across policies (budget {budget.name})\n\n{header}" + "\n".join(lines) +
         f"\n\n{sorted(episodes)} deterministic test episodes per task (seeds {list(budget.eval_seeds)}); PAC-ACT: "
         f"mean ± std of the final models of seeds {list(budget.train_seeds)}. π0.5 left out (needs a ~44 GB GPU)."
-        + (f" Diffusion Policy: {missing}." if missing else "") + "\n")
+        + (f" Diffusion Policy: {missing}." if missing else "") + (f"\n\n{note}" if note else "")
+        + "\n\n![success](success.png)\n")
     return report
 
 

@@ -43,6 +43,26 @@ def plot_data_scaling(summary: dict[str, dict[int, dict]], path: Path, budget: s
     return _save(fig, path)
 
 
+def plot_success(rows: dict[str, dict], path: Path, title: str) -> Path:
+    """The paper's success comparison: one group of bars per task, one bar per method (PAC-ACT: the final models'
+    mean, its error bar their std); a method that did not run on a task has no bar."""
+    plt = _pyplot()
+    methods = ("ACT (BC)", "Diffusion Policy", "PAC-ACT")
+    fig, ax = plt.subplots(figsize=(1.8 + 1.6 * len(rows), 4))
+    x = np.arange(len(rows))
+    width = 0.8 / len(methods)
+    for i, method in enumerate(methods):
+        cells = [row[method] for row in rows.values()]
+        mean = [np.nan if c is None else 100 * (c["mean"] if isinstance(c, dict) else c) for c in cells]
+        std = [100 * c["std"] if isinstance(c, dict) else 0.0 for c in cells]
+        bars = ax.bar(x + (i - 1) * width, mean, width, yerr=std if any(std) else None, capsize=3, label=method)
+        ax.bar_label(bars, fmt="%.0f", fontsize=7)
+    ax.set_xticks(x, [env_id.removeprefix("MetalTouch-").removesuffix("-v0") for env_id in rows])
+    ax.set(ylabel="test success (%)", ylim=(0, 105), title=title)
+    ax.legend(fontsize=8)
+    return _save(fig, path)
+
+
 def moving_average(values: np.ndarray, window: int) -> np.ndarray:
     """Trailing moving average (the first points average what there is)."""
     cumsum = np.cumsum(np.r_[0.0, values])
