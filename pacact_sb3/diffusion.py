@@ -104,9 +104,9 @@ DIFFUSION_PRESETS: dict[str, DiffusionPreset] = {
     "paper": DiffusionPreset(name="paper", images=True, environment_state=False, steps=200_000, policy=_DIFFUSION,
                              num_workers=4, log_freq=200, save_freq=20_000),
     # 2 CPU cores: state-only inputs (as the cpu ACT preset), a small U-Net (64-128-256, 4.0M parameters) and DDIM
-    # with 10 denoising steps at inference. Measured (one thread, beside one other job on the 2 cores): 3,000 steps
-    # in 602 s on Contour's 30 demonstrations, 728 s on Square's 200; 50 ms per 10-step decision (results/README.md).
-    "cpu": DiffusionPreset(name="cpu", images=False, environment_state=True, steps=3_000,
+    # with 10 denoising steps at inference. 9,000 steps (~30 min on one core): at 3,000 the test success was 55.3% on
+    # Contour and 9.3% on Square, at 9,000 89.3% and 18.0% (results/README.md, "success/"); ~50 ms per decision.
+    "cpu": DiffusionPreset(name="cpu", images=False, environment_state=True, steps=9_000,
                            policy={**_DIFFUSION, "down_dims": (64, 128, 256), "diffusion_step_embed_dim": 32,
                                    "noise_scheduler_type": "DDIM", "num_inference_steps": 10},
                            cache_items=True, log_freq=50, save_freq=500),
