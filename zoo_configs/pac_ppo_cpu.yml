@@ -66,7 +66,7 @@ SquareAssembly-v0:
   n_timesteps: !!float 2.4e4      # 2.4e4 chunks x 8 = 1.9e5 control steps (paper budget ~3.2e5), ~850 episodes at
                                   # the 256-step horizon: 3 seeds at once take ~80 min on 2 cores (README)
   policy: 'ACTPolicy'
-  n_steps: 64                     # 64 chunks: ~one 500-step episode per env per rollout
+  n_steps: 64                     # 64 chunks = 512 control steps: two 256-step training episodes per env per rollout
   batch_size: 32                  # paper
   n_epochs: 4                     # paper 8: the update dominates on CPU
   gamma: 0.99                     # paper

@@ -18,7 +18,7 @@ from pathlib import Path
 
 from pacact_sb3.evaluation.rollout import episode_seeds
 from pacact_sb3.reproduce import get_budget
-from pacact_sb3.reproduce.experiments import write_success
+from pacact_sb3.reproduce.experiments import success_row, write_success
 from pacact_sb3.reproduce.stages import Stages
 
 
@@ -58,14 +58,8 @@ def main() -> None:
         summary_file = Path(args.results) / env_id / "summary.json"
         if not summary_file.exists():
             continue
-        summary = json.loads(summary_file.read_text())
-        rows[env_id] = {
-            "ACT (BC)": summary["bc_success"],
-            "Diffusion Policy": diffusion_success(Path(diffusion[env_id]), seeds) if env_id in diffusion else None,
-            "PAC-ACT": {"mean": summary["final_success_mean"], "std": summary["final_success_std"],
-                        "per_seed": summary["final_success"]},
-            "episodes": summary["episodes"],
-        }
+        rows[env_id] = success_row(json.loads(summary_file.read_text()),
+                                   diffusion_success(Path(diffusion[env_id]), seeds) if env_id in diffusion else None)
     if not rows:
         raise SystemExit(f"no <env>/summary.json of the {budget.name} budget's tasks under {args.results}")
     with tempfile.TemporaryDirectory() as tmp:  # no stage runs here: its wall times are --seconds

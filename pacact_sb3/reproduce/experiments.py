@@ -158,15 +158,21 @@ def success(budget: Budget, out: Path, envs: tuple[str, ...], progress: bool = T
         folder = _task(budget, out, env_id, progress)
         summary = _read(folder / "report" / "summary.json")
         diffusion = _diffusion(stages, folder, env_id, budget, progress)
-        rows[env_id] = {
-            "ACT (BC)": summary["bc_success"],
-            "Diffusion Policy": None if diffusion is None else _success(diffusion),
-            "PAC-ACT": {"mean": summary["final_success_mean"], "std": summary["final_success_std"],
-                        "per_seed": summary["final_success"]},
-            "episodes": summary["episodes"],
-        }
+        rows[env_id] = success_row(summary, None if diffusion is None else _success(diffusion))
         demo_seconds.update({f"{env_id}: {k}": v for k, v in summary["stage_seconds"].items()})
     return write_success(rows, out / "success" / "report", budget, stages, demo_seconds)
+
+
+def success_row(summary: dict, diffusion_success: float | None) -> dict:
+    """One task's row of the success table: BC and PAC-ACT's final models from its demo ``summary.json``, and
+    Diffusion Policy's test success (None where it did not run)."""
+    return {
+        "ACT (BC)": summary["bc_success"],
+        "Diffusion Policy": diffusion_success,
+        "PAC-ACT": {"mean": summary["final_success_mean"], "std": summary["final_success_std"],
+                    "per_seed": summary["final_success"]},
+        "episodes": summary["episodes"],
+    }
 
 
 def write_success(rows: dict[str, dict], report: Path, budget: Budget, stages: Stages,
