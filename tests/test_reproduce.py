@@ -182,8 +182,22 @@ def test_diffusion_policy_trains_and_evaluates_like_act(tiny_run, tmp_path):
     checkpoint = pretrain_diffusion(dataset, tmp_path / "dp", preset="tiny", progress=False)
     runner = load_runner(checkpoint)
     assert isinstance(runner, LeRobotDiffusionRunner)
+    actions, act = [], runner.act
+
+    def recording_act(observation):
+        action, decided = act(observation)
+        actions.append(action)
+        return action, decided
+
+    runner.act = recording_act
     result = evaluate(runner, CONTOUR, seeds=[42], episodes=1, max_steps=20, progress=False)
     assert len(result.episodes) == 1 and result.summary()["decisions"] >= 1
+    first, actions[:] = list(actions), []
+    torch.manual_seed(0)
+    caller_stream = torch.random.get_rng_state()
+    evaluate(runner, CONTOUR, seeds=[42], episodes=1, max_steps=20, progress=False)
+    np.testing.assert_array_equal(actions, first)  # the denoising noise is the episode's: a rerun repeats it
+    assert torch.equal(torch.random.get_rng_state(), caller_stream)  # a training run's noise is left alone
 
 
 @pytest.mark.skipif(not diffusion_available(), reason="LeRobot's diffusion extra (diffusers) is not installed")

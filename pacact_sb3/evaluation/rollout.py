@@ -15,6 +15,7 @@ from typing import Protocol
 
 import gymnasium as gym
 import numpy as np
+import torch
 from pacact_envs import check_env_id
 from pacact_envs.episodes import run_episode
 from pacact_envs.info import ENV_FAMILIES
@@ -192,7 +193,12 @@ def _run_episode(env: gym.Env, runner: PolicyRunner, seed: int, frames: list | N
         if frames is not None:
             frames.append(env.render())
 
-    info, steps = run_episode(env, runner.reset, act, seed, after_step=keep)
+    # a sampling policy's noise (Diffusion Policy draws it from torch's global generator) is the episode's, so an
+    # evaluation repeats exactly however its episodes are ordered or split between workers; fork_rng leaves the
+    # caller's stream (a training run's exploration noise, between validations) as it was
+    with torch.random.fork_rng():  # CPU and CUDA generators
+        torch.manual_seed(seed)
+        info, steps = run_episode(env, runner.reset, act, seed, after_step=keep)
     episode = EpisodeRecord(
         seed=seed,
         success=bool(info["is_success"]),
