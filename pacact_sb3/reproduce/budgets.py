@@ -173,10 +173,11 @@ CPU_BUDGET = Budget(
     scaling_demonstrations=(50, 100, 200, 400, 800),
     scaling_seeds=(0, 1),
     ablation_preset=replace(CPU, name="cpu_cvae").with_policy(use_vae=True),  # the cpu preset with the paper's CVAE
-    # 9 ablation runs + 2 sparse-reward runs of 6,000 chunks (half the zoo section's: the curves are flat after
-    # ~3,000, README "The demo") fit ~1.5 h of 2 cores; 24 evaluations each, the last 5 (20%) the final window
-    ablation_timesteps=6_000,
-    ablation_validation_freq=250,
+    # 9 ablation runs + 2 sparse-reward runs of 1.2e4 chunks (half the zoo section's; at 6,000 no variant had left
+    # its BC, results/README.md; the demo's Contour models reach 88.9% +- 6.0% at 1.2e4); 24 evaluations each, the
+    # last 5 (20%) the final window
+    ablation_timesteps=12_000,
+    ablation_validation_freq=500,
     ablation_validation_episodes=20,
     final_window=5,
 )
