@@ -98,6 +98,7 @@ def test_ablations_variants_and_parameter_counts(tiny_run):
     for v in variants.values():
         assert set(v["final_window"]) == {str(s) for s in TINY.ablation_seeds}
         assert all(len(h) == 3 for h in v["validation"].values())  # steps 0, 8, 16
+        assert 0 < v["completion_steps_mean"] <= TINY.eval_max_steps
     params = {name: v["parameters"] for name, v in variants.items()}
     ours = params["encoder-value critic (ours)"]
     assert params["flat-decoder critic"]["critic"] > ours["critic"]  # keeps the decoder

@@ -111,10 +111,11 @@ def _train_variants(stages: Stages, runs: dict[str, Path], budget: Budget, env_i
     return folders
 
 
-def _window(history: np.ndarray, n: int) -> float:
-    """Mean validation success over the last ``n`` evaluations after step 0 (at least one)."""
+def _window(history: np.ndarray, n: int, column: int = 1) -> float:
+    """Mean validation success (``column`` 2: completion steps) over the last ``n`` evaluations after step 0 (at
+    least one)."""
     trained = history[history[:, 0] > 0]
-    return float(trained[-n:, 1].mean()) if len(trained) else float(history[-1, 1])
+    return float(trained[-n:, column].mean()) if len(trained) else float(history[-1, column])
 
 
 # ------------------------------------------------------------------------------------------ 1 and 4: per task
@@ -377,8 +378,14 @@ def ablations(budget: Budget, out: Path, progress: bool = True) -> Path:
     for name, run_dirs in folders.items():
         histories = {seed: validation_history(d) for seed, d in run_dirs.items()}
         window = {seed: _window(h, budget.final_window) for seed, h in histories.items()}
+        # success can sit still while the solved episodes get shorter (results/README.md, ablations/)
+        steps = {seed: _window(h, budget.final_window, column=2) for seed, h in histories.items()}
         variants[name] = {"final_window": window, "final_window_mean": float(np.mean(list(window.values()))),
                           "final_window_std": float(np.std(list(window.values()))),
+                          "final_window_completion_steps": steps,
+                          "completion_steps_mean": float(np.mean(list(steps.values()))),
+                          "completion_steps_std": float(np.std(list(steps.values()))),
+                          "bc_completion_steps": {seed: float(h[0, 2]) for seed, h in histories.items()},
                           "parameters": parameters[name],
                           "validation": {seed: h[:, :2].tolist() for seed, h in histories.items()}}
     report = folder / "report"
@@ -386,15 +393,18 @@ def ablations(budget: Budget, out: Path, progress: bool = True) -> Path:
                                              "final_window_evaluations": budget.final_window}, budget, stages)
     plot_smoothed_curves({name: v["validation"] for name, v in variants.items()}, budget.smoothing,
                          report / "ablations.png", f"{env_id}: architecture ablations ({budget.name})")
-    lines = ["| Variant | Final-window mean success | Std. dev. | Parameters (actor + critic) |", "|---|---|---|---|"]
+    lines = ["| Variant | Final-window mean success | Std. dev. | Final-window completion steps | "
+             "Parameters (actor + critic) |", "|---|---|---|---|---|"]
     lines += [f"| {name} | {v['final_window_mean']:.1%} | ± {v['final_window_std']:.1%} | "
+              f"{v['completion_steps_mean']:.1f} ± {v['completion_steps_std']:.1f} | "
               f"{v['parameters']['actor_critic'] / 1e6:.2f}M ({v['parameters']['actor'] / 1e6:.2f}M + "
               f"{v['parameters']['critic'] / 1e6:.2f}M) |" for name, v in variants.items()]
     (report / "ablations.md").write_text(
         f"# Architecture ablations ({env_id}, budget {budget.name}, seeds {list(budget.ablation_seeds)})\n\n"
         + "\n".join(lines) + f"\n\nFinal window: mean validation success over the last {budget.final_window} "
         f"evaluations ({budget.ablation_validation_episodes} deterministic episodes every "
-        f"{budget.ablation_validation_freq} chunk steps), mean ± std over the seeds. Curves: "
+        f"{budget.ablation_validation_freq} chunk steps), mean ± std over the seeds; completion steps: the "
+        f"episode's length, the limit for a failure. Curves: "
         f"{budget.smoothing}-evaluation moving average.\n\n![ablations](ablations.png)\n")
     return report
 
