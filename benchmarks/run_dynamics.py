@@ -21,6 +21,8 @@ SCALARS = {
     "train/explained_variance": "explained var",
     "train/clip_fraction": "clip fraction",
     "train/kl": "KL per chunk",
+    "train/kl_penalty": "β1 · KL (loss)",
+    "train/policy_gradient_loss": "policy-gradient loss",
     "rollout/baseline_d_env": "d (rad²)",
     "rollout/baseline_d_normalized": "d (normalised)",
     "rollout/success_rate": "rollout success",

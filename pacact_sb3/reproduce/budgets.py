@@ -180,6 +180,7 @@ CPU_BUDGET = Budget(
     ablation_validation_freq=500,
     ablation_validation_episodes=20,
     final_window=5,
+    sparse_seeds=PAPER_SEEDS,  # a single seed's +3 points were within noise (results/README.md, sparse_reward/)
 )
 
 # The paper's scale (a GPU job): 800 demonstrations, ACT and Diffusion Policy 200k BC steps on two 512 px cameras,

@@ -93,15 +93,18 @@ def plot_sparse_reward(variants: dict[str, dict], path: Path, title: str) -> Pat
     """(a) rollout success, (b) cumulative success, (c) top-view probe path of one validation rollout."""
     plt = _pyplot()
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.2))
-    for name, v in variants.items():
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for i, (name, v) in enumerate(variants.items()):
+        color = colors[i % len(colors)]
         for ax, key in zip(axes[:2], ("rollout_success", "cumulative_success"), strict=True):
-            for curve in v[key].values():
+            for seed, curve in v[key].items():  # one colour per variant, one line per seed
                 if curve:
                     curve = np.asarray(curve)
-                    ax.plot(curve[:, 0], 100 * curve[:, 1], label=name)
+                    ax.plot(curve[:, 0], 100 * curve[:, 1], color=color, lw=1, label=f"{name}, seed {seed}")
         xy = 1000 * np.asarray(v["trajectory"]["xy"])
         outcome = "success" if v["trajectory"]["success"] else "failure"
-        axes[2].plot(xy[:, 0], xy[:, 1], ".-", ms=3, lw=0.5, label=f"{name} ({outcome})")
+        axes[2].plot(xy[:, 0], xy[:, 1], ".-", ms=3, lw=0.5, color=color,
+                     label=f"{name}, seed {v['trajectory']['seed']} ({outcome})")
         part = 1000 * np.asarray(v["trajectory"]["part_position"])
         axes[2].plot(part[0], part[1], "kx")
     axes[0].axhline(95, color="tab:red", ls="--", lw=1)
