@@ -52,6 +52,8 @@ class DiffusionPreset(PolicyPreset):
     :param cache_items: keep every dataset item in memory after its first read (small datasets).
     :param log_freq: steps between loss logs.
     :param save_freq: steps between resumable training checkpoints.
+    :param scheduler: learning-rate schedule as in :class:`~.pretrain.PretrainPreset` (``None``: constant; LeRobot's
+        own Diffusion preset would use its cosine schedule, which this project's presets predate).
     """
 
     name: str
@@ -65,6 +67,7 @@ class DiffusionPreset(PolicyPreset):
     cache_items: bool = False
     log_freq: int = 100
     save_freq: int = 5_000
+    scheduler: dict[str, Any] | None = None
 
     @staticmethod
     def config_class() -> type[DiffusionConfig]:

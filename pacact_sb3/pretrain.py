@@ -38,6 +38,7 @@ from .lerobot_bridge import (
 if TYPE_CHECKING:
     from lerobot.configs.policies import PreTrainedConfig
     from lerobot.configs.types import PolicyFeature
+    from lerobot.optim.schedulers import LRSchedulerConfig
     from lerobot.policies.act.configuration_act import ACTConfig
 
 logger = logging.getLogger(__name__)
@@ -57,6 +58,7 @@ class PolicyPreset:
 
     name: str
     policy: dict[str, Any]
+    scheduler: dict[str, Any] | None
     _SET_BY_CALLER: ClassVar[tuple[str, ...]] = ("device", "input_features", "output_features")
 
     @staticmethod
@@ -64,10 +66,10 @@ class PolicyPreset:
         raise NotImplementedError
 
     def check(self) -> Self:
-        """Return this preset after checking its ``policy`` names against LeRobot's config.
+        """Return this preset after checking its ``policy`` names against LeRobot's config, and its ``scheduler``.
 
         :raises ValueError: naming the first override that is not a field of the config, or one that
-            :meth:`policy_config` sets from its arguments.
+            :meth:`policy_config` sets from its arguments; on an unknown scheduler type or field.
         """
         config_class = self.config_class()
         known = {f.name for f in fields(config_class)}
@@ -76,6 +78,7 @@ class PolicyPreset:
                 raise ValueError(f"preset {self.name!r}: {name!r} is not a field of LeRobot's {config_class.__name__}")
             if name in self._SET_BY_CALLER:
                 raise ValueError(f"preset {self.name!r}: {name!r} is set from the dataset and device, not a preset")
+        self.scheduler_config()
         return self
 
     def policy_value(self, name: str) -> Any:
@@ -89,6 +92,24 @@ class PolicyPreset:
         if config_field is None:
             raise ValueError(f"{name!r} is not a field of LeRobot's {self.config_class().__name__}")
         return config_field.default_factory() if config_field.default is MISSING else config_field.default
+
+    def scheduler_config(self) -> LRSchedulerConfig | None:
+        """LeRobot's scheduler config named by the subclass's ``scheduler`` field; ``None`` without one.
+
+        :raises ValueError: on an unknown scheduler type or field.
+        """
+        if self.scheduler is None:
+            return None
+        from lerobot.optim.schedulers import LRSchedulerConfig
+
+        kind, kwargs = self.scheduler.get("type"), {k: v for k, v in self.scheduler.items() if k != "type"}
+        known = LRSchedulerConfig.get_known_choices()
+        if kind not in known:
+            raise ValueError(f"preset {self.name!r}: scheduler type {kind!r} is not one of LeRobot's {sorted(known)}")
+        try:
+            return LRSchedulerConfig.get_choice_class(kind)(**kwargs)
+        except TypeError as error:
+            raise ValueError(f"preset {self.name!r}: scheduler {self.scheduler}: {error}") from None
 
     def with_policy(self, **overrides: Any) -> Self:
         """This preset with ``overrides`` added to its ``policy`` (replacing those of the same names)."""
@@ -132,6 +153,8 @@ class PretrainPreset(PolicyPreset):
         LeRobotDataset's per-item cost (~7 ms for a 100-step action window on this CPU); for small datasets.
     :param log_freq: steps between tensorboard/progress-bar loss logs.
     :param save_freq: steps between resumable training checkpoints (one is always written at the end).
+    :param scheduler: learning-rate schedule, a LeRobot ``LRSchedulerConfig`` as ``{"type": name, **fields}``
+        (e.g. ``cosine_decay_with_warmup``), built over ``steps``; ``None``: constant, as ACT's LeRobot preset.
     """
 
     name: str
@@ -146,6 +169,7 @@ class PretrainPreset(PolicyPreset):
     cache_items: bool = False
     log_freq: int = 100
     save_freq: int = 5_000
+    scheduler: dict[str, Any] | None = None
 
     @staticmethod
     def config_class() -> type[ACTConfig]:
@@ -195,11 +219,13 @@ class PretrainPreset(PolicyPreset):
         Contour BC from 72.7% (the presets' 256) to 100% (LeRobot's 512). The trainer uses every ``observation.*``
         feature of the dataset, so for ``images=False`` or ``environment_state=False`` record a dataset without them.
 
-        :raises ValueError: if ``grad_clip_norm`` is not 10 (``lerobot-train`` takes ACT's optimizer preset,
-            whose clip is 10), or on an override that is not an ``ACTConfig`` field.
+        :raises ValueError: if ``grad_clip_norm`` is not 10 or a ``scheduler`` is set (``lerobot-train`` takes ACT's
+            optimizer preset: clip 10, constant learning rate), or on an override that is not an ``ACTConfig`` field.
         """
         if self.grad_clip_norm != 10.0:
             raise ValueError(f"lerobot-train clips gradients at 10 with ACT's preset; got {self.grad_clip_norm}")
+        if self.scheduler is not None:
+            raise ValueError(f"preset {self.name!r} has a learning-rate schedule; ACT's lerobot-train preset has none")
         mapping = {key: mode.value for key, mode in self.act_config({}, {}).normalization_mapping.items()}
         return [f"--steps={self.steps}", f"--batch_size={self.batch_size}", f"--num_workers={self.num_workers}",
                 "--policy.type=act", *(f"--policy.{name}={_flag_value(value)}" for name, value in self.policy.items()),
@@ -483,9 +509,11 @@ def _train(
     config = policy.config
     preprocessor = processors[0]
     optimizer = config.get_optimizer_preset().build(policy.get_optim_params())
+    schedule = cfg.scheduler_config()
+    scheduler = schedule.build(optimizer, cfg.steps) if schedule is not None else None
     step = 0
     if resume_from is not None:
-        step, optimizer, _ = load_training_state(resume_from, optimizer, None)
+        step, optimizer, scheduler = load_training_state(resume_from, optimizer, scheduler)
     if step >= cfg.steps:
         logger.info("the checkpoint is at step %d >= steps=%d: nothing to train", step, cfg.steps)
         return
@@ -528,6 +556,8 @@ def _train(
             grad_norm = torch.nn.utils.clip_grad_norm_(policy.parameters(), cfg.grad_clip_norm)
             optimizer.step()
             optimizer.zero_grad()
+            if scheduler is not None:
+                scheduler.step()
             step += 1
             bar.update(1)
 
@@ -537,11 +567,12 @@ def _train(
                 means = {key: sum(values) / len(values) for key, values in window.items()}
                 for key, value in means.items():
                     writer.add_scalar(f"pretrain/{key}", value, step)
+                writer.add_scalar("pretrain/lr", optimizer.param_groups[0]["lr"], step)
                 writer.add_scalar("pretrain/steps_per_s", len(window["loss"]) / (time.perf_counter() - start), step)
                 bar.set_postfix(loss=f"{means['loss']:.4f}")
                 window, start, logged = {}, time.perf_counter(), means
             if step % cfg.save_freq == 0 or step == cfg.steps:
-                _save_training_checkpoint(train_dir, step, cfg, seed, policy, processors, optimizer, logged)
+                _save_training_checkpoint(train_dir, step, cfg, seed, policy, processors, optimizer, scheduler, logged)
     finally:
         bar.close()
         writer.close()
@@ -571,6 +602,7 @@ def _save_training_checkpoint(
     policy,
     processors: tuple,
     optimizer,
+    scheduler,
     losses: dict,
 ) -> None:
     """Write ``checkpoints/<step>`` atomically, point ``last`` at it and delete the older ones.
@@ -585,7 +617,7 @@ def _save_training_checkpoint(
     staging = Path(tempfile.mkdtemp(prefix=f".{final.name}.tmp-", dir=root))
     try:
         save_act_checkpoint(policy, *processors, staging / "pretrained_model")
-        save_training_state(staging, step, optimizer, batch_size=cfg.batch_size, num_processes=1)
+        save_training_state(staging, step, optimizer, scheduler, batch_size=cfg.batch_size, num_processes=1)
         (staging / "training_state" / "losses.json").write_text(json.dumps({"step": step, **losses}))
         (staging / "training_state" / RUN_FILE).write_text(json.dumps({"preset": asdict(cfg), "seed": seed}))
         if final.exists():

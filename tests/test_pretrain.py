@@ -115,6 +115,49 @@ def test_resume_continues_the_step_count(state_dataset, tmp_path):
     assert len(list((training_dir(out) / "checkpoints").iterdir())) == 2  # the newest one and ``last``
 
 
+def test_a_learning_rate_schedule_resumes_where_it_stopped(state_dataset, tmp_path, monkeypatch):
+    import pacact_sb3.pretrain as module
+
+    cosine = {"type": "cosine_decay_with_warmup", "num_warmup_steps": 0, "num_decay_steps": 4, "peak_lr": 1e-3,
+              "decay_lr": 1e-5}
+    preset = replace(PRESETS["tiny"], name="tiny_cosine", save_freq=2, scheduler=cosine)
+    whole = pretrain(state_dataset, tmp_path / "whole", preset=preset, steps=4, progress=False)
+    save = module._save_training_checkpoint
+
+    def crash_after_step_2(train_dir, step, *args):
+        save(train_dir, step, *args)
+        raise KeyboardInterrupt  # the run killed right after its step-2 checkpoint
+
+    monkeypatch.setattr(module, "_save_training_checkpoint", crash_after_step_2)
+    with pytest.raises(KeyboardInterrupt):
+        pretrain(state_dataset, tmp_path / "resumed", preset=preset, steps=4, progress=False)
+    monkeypatch.setattr(module, "_save_training_checkpoint", save)
+    resumed = pretrain(state_dataset, tmp_path / "resumed", preset="tiny", steps=4, resume=True, progress=False)
+
+    def final_lr(out):
+        groups = training_dir(out) / "checkpoints" / "last" / "training_state" / "optimizer_param_groups.json"
+        return json.loads(groups.read_text())[0]["lr"]
+
+    assert final_lr(whole) == pytest.approx(1e-5 + (1e-3 - 1e-5) * 0.5 * (1 + np.cos(np.pi * 4 / 4)))  # decayed
+    assert final_lr(resumed) == final_lr(whole)
+    a, b = load_file(whole / "model.safetensors"), load_file(resumed / "model.safetensors")
+    assert all(torch.equal(a[k], b[k]) for k in a)  # the resumed run took the same steps at the same rates
+    constant = pretrain(state_dataset, tmp_path / "constant", preset=replace(preset, scheduler=None), steps=4,
+                        progress=False)
+    assert final_lr(constant) == 1e-3
+
+
+def test_an_unknown_scheduler_is_refused_by_name(state_dataset, tmp_path):
+    preset = replace(PRESETS["tiny"], scheduler={"type": "cosine_forever"})
+    with pytest.raises(ValueError, match="scheduler type 'cosine_forever' is not one of LeRobot's"):
+        pretrain(state_dataset, tmp_path / "act", preset=preset, progress=False)
+    assert not (tmp_path / "act").exists()
+    with pytest.raises(ValueError, match="unexpected keyword argument 'peak'"):
+        get_preset(replace(preset, scheduler={"type": "cosine_decay_with_warmup", "peak": 1e-4}))
+    with pytest.raises(ValueError, match="learning-rate schedule"):
+        replace(PRESETS["tiny"], scheduler={"type": "diffuser"}).lerobot_train_flags()
+
+
 def test_resume_without_checkpoint_starts_from_scratch(state_dataset, tmp_path):
     out = pretrain(state_dataset, tmp_path / "act", preset="tiny", steps=2, resume=True, progress=False)
     assert _training_step(out) == 2
