@@ -53,7 +53,7 @@ class DiffusionPreset(PolicyPreset):
     :param log_freq: steps between loss logs.
     :param save_freq: steps between resumable training checkpoints.
     :param scheduler: learning-rate schedule as in :class:`~.pretrain.PretrainPreset` (``None``: constant; LeRobot's
-        own Diffusion preset would use its cosine schedule, which this project's presets predate).
+        Diffusion preset, which ``paper`` copies, has a cosine schedule).
     """
 
     name: str
@@ -103,12 +103,14 @@ _DIFFUSION = {
 
 DIFFUSION_PRESETS: dict[str, DiffusionPreset] = {
     # Paper: 800 demonstrations, 200k steps, the two cameras; LeRobot's DiffusionPolicy defaults otherwise
-    # (U-Net 512-1024-2048, DDPM 100 steps, lr 1e-4). A GPU job.
+    # (U-Net 512-1024-2048, DDPM 100 steps, lr 1e-4 with its cosine schedule after 500 warm-up steps). A GPU job.
     "paper": DiffusionPreset(name="paper", images=True, environment_state=False, steps=200_000, policy=_DIFFUSION,
-                             num_workers=4, log_freq=200, save_freq=20_000),
+                             num_workers=4, log_freq=200, save_freq=20_000,
+                             scheduler={"type": "diffuser", "name": "cosine", "num_warmup_steps": 500}),
     # 2 CPU cores: state-only inputs (as the cpu ACT preset), a small U-Net (64-128-256, 4.0M parameters) and DDIM
     # with 10 denoising steps at inference. 9,000 steps (~30 min on one core): at 3,000 the test success was 55.3% on
     # Contour and 9.3% on Square, at 9,000 89.3% and 18.0% (results/README.md, "success/"); ~50 ms per decision.
+    # A constant lr 1e-4, unlike LeRobot's preset: the figures were measured so, before presets had a schedule.
     "cpu": DiffusionPreset(name="cpu", images=False, environment_state=True, steps=9_000,
                            policy={**_DIFFUSION, "down_dims": (64, 128, 256), "diffusion_step_embed_dim": 32,
                                    "noise_scheduler_type": "DDIM", "num_inference_steps": 10},

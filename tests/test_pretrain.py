@@ -252,6 +252,8 @@ def test_diffusion_presets_are_overrides_of_lerobots_config():
     assert cpu.policy_value("num_train_timesteps") == 100  # LeRobot's default
     with pytest.raises(ValueError, match="'horizn' is not a field of LeRobot's DiffusionConfig"):
         get_diffusion_preset(cpu.with_policy(horizn=32))
+    paper = get_diffusion_preset("paper")
+    assert paper.scheduler_config() == paper.diffusion_config({}, {}).get_scheduler_preset()  # lerobot-train's
 
 
 def test_a_checkpoint_of_the_earlier_flat_preset_layout_resumes_with_the_same_act_config():
