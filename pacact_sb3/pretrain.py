@@ -296,8 +296,13 @@ PRESETS: dict[str, PretrainPreset] = {
     # 4,000 16.7%, 6,000 33.3%, 8,000 6.7% (the same run, constant lr: success swings between checkpoints; README,
     # "Square Assembly"). Record without cameras, with the nut pose (pacact collect --env SquareAssembly-v0 ...
     # --cameras --environment-state).
-    "square_cpu": replace(CPU, name="square_cpu", steps=6_000, episodes=200,
-                          save_freq=2_000).with_policy(chunk_size=20),
+    # The rate decays from 1e-4 to 1e-6 along a cosine over the 6,000 steps (constant before; a longer --steps holds
+    # 1e-6 after 6,000): with the constant rate two runs of the same seed scored 48.7% and 36.7% on the 150 test
+    # episodes (README, "Square Assembly", BC: learning-rate schedule).
+    "square_cpu": replace(CPU, name="square_cpu", steps=6_000, episodes=200, save_freq=2_000,
+                          scheduler={"type": "cosine_decay_with_warmup", "num_warmup_steps": 0,
+                                     "num_decay_steps": 6_000, "peak_lr": 1e-4, "decay_lr": 1e-6},
+                          ).with_policy(chunk_size=20),
     # Tests: a few steps of a tiny transformer (the ResNet-18 backbone is the smallest ACT accepts).
     "tiny": PretrainPreset(
         name="tiny",
