@@ -1,0 +1,41 @@
+"""Paired comparison of two evaluations on the same test episodes: wins / losses and the exact two-sided McNemar p.
+
+    python benchmarks/paired_success.py runs/exp/Square5/eval_bc.json runs/exp/Square5/eval_final_s22.json
+
+Each file is an ``EvaluationResult`` as ``pacact demo`` writes it (``eval_*.json``: ``episodes`` with ``seed`` and
+``success``); the two must hold the same reset seeds.
+"""
+
+import argparse
+import json
+from math import comb
+
+
+def successes(path: str) -> dict[int, bool]:
+    return {episode["seed"]: bool(episode["success"]) for episode in json.load(open(path))["episodes"]}
+
+
+def mcnemar_p(wins: int, losses: int) -> float:
+    """Exact two-sided McNemar test: the discordant pairs as a binomial(n, 1/2)."""
+    n = wins + losses
+    return min(1.0, 2 * sum(comb(n, i) for i in range(min(wins, losses) + 1)) / 2**n) if n else 1.0
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("baseline")
+    parser.add_argument("others", nargs="+")
+    args = parser.parse_args()
+    base = successes(args.baseline)
+    for path in args.others:
+        other = successes(path)
+        if other.keys() != base.keys():
+            raise SystemExit(f"{path} and {args.baseline} hold different test episodes")
+        wins = sum(other[k] and not base[k] for k in base)
+        losses = sum(base[k] and not other[k] for k in base)
+        print(f"{path}: {sum(other.values())}/{len(other)} vs {sum(base.values())}/{len(base)}; "
+              f"wins {wins}, losses {losses}, exact McNemar p = {mcnemar_p(wins, losses):.3f}")
+
+
+if __name__ == "__main__":
+    main()
