@@ -5,11 +5,16 @@ Gaussian = the BC chunk), deterministically and with sampled chunks for several 
 (rad) or in the checkpoint's normalised action units (``noise_space``). Per setting it prints success, the
 return the learner sees (env reward, the training episode limit), its worst episode, how much of it the force
 penalty makes, force statistics, and how often a chunk is cut short (termination / time limit inside a chunk).
+Beside the deterministic row, each sampled row also counts, on the same reset seeds, the episodes that sampling
+wins (success where the mean fails: the outcomes PPO can learn from) and loses (failure where the mean succeeds).
 
 Example (README, "Why post-training did not converge")::
 
     .venv/bin/python benchmarks/noise_scale.py --checkpoint runs/bc/Contour/act --env MetalTouch-Contour-v0 \\
         --episodes 50 --log-std -5.5 -5.0 -6.5 -8.0 --spaces env normalized
+    .venv/bin/python benchmarks/noise_scale.py --checkpoint runs/s27/bc_cos_s0 --env SquareAssembly-v0 \
+        --episodes 30 --n-action-steps 8 --log-std -2.5 -2.0 -1.5 --spaces normalized --noise-correlation 0.9 \
+        --env-kwargs '{"reward_mode": "shaped"}'
 """
 
 from __future__ import annotations
@@ -28,9 +33,11 @@ from pacact_sb3.lerobot_bridge import env_kwargs_from_features, load_act_checkpo
 FORCE_LIMIT = 60.0
 
 
-def make_policy(checkpoint: str, env: ChunkStepWrapper, log_std: float, space: str) -> ACTActorCriticPolicy:
+def make_policy(checkpoint: str, env: ChunkStepWrapper, log_std: float, space: str,
+                correlation: float = 0.0) -> ACTActorCriticPolicy:
     return ACTActorCriticPolicy(env.observation_space, env.action_space, lambda _: 1e-6, pretrained_path=checkpoint,
-                                log_std_init=log_std, noise_space=space, n_action_steps=env.n_action_steps).eval()
+                                log_std_init=log_std, noise_space=space, n_action_steps=env.n_action_steps,
+                                noise_correlation=correlation).eval()
 
 
 def rollout(policy: ACTActorCriticPolicy, env: ChunkStepWrapper, seed: int, deterministic: bool) -> dict:
@@ -44,9 +51,9 @@ def rollout(policy: ACTActorCriticPolicy, env: ChunkStepWrapper, seed: int, dete
         chunk = chunk.reshape(env.n_action_steps, -1)
         chunks += 1
         for i, action in enumerate(chunk):
-            obs, _, terminated, truncated, info = base.step(action.astype(np.float32))
+            obs, reward, terminated, truncated, info = base.step(action.astype(np.float32))
             forces.append(info["f_total"])
-            for key, value in info["reward_terms"].items():
+            for key, value in info.get("reward_terms", {"reward": reward}).items():  # Square's sparse reward: one term
                 terms[key] = terms.get(key, 0.0) + value
             done = terminated or truncated
             if done:
@@ -58,7 +65,7 @@ def rollout(policy: ACTActorCriticPolicy, env: ChunkStepWrapper, seed: int, dete
             "steps": len(forces)}
 
 
-def summarise(label: str, episodes: list[dict]) -> dict:
+def summarise(label: str, episodes: list[dict], deterministic: list[dict] | None = None) -> dict:
     returns = np.array([e["return"] for e in episodes])
     p_force = np.array([e["terms"].get("p_force", 0.0) for e in episodes])
     row = {
@@ -72,10 +79,15 @@ def summarise(label: str, episodes: list[dict]) -> dict:
         "episodes_over_60N": float(np.mean([e["peak_force"] > FORCE_LIMIT for e in episodes])),
         "cut_short_per_chunk": float(sum(e["cut_short"] for e in episodes) / sum(e["chunks"] for e in episodes)),
     }
+    if deterministic is not None:  # the same reset seeds, in order
+        pairs = [(e["success"], d["success"]) for e, d in zip(episodes, deterministic, strict=True)]
+        row["wins_over_mean"] = sum(e and not d for e, d in pairs)
+        row["losses_to_mean"] = sum(d and not e for e, d in pairs)
     print(f"{label:>22} | {row['success']:6.0%} | {row['return_mean']:8.1f} ± {row['return_std']:7.1f} | "
           f"{row['return_worst']:8.1f} | {row['p_force_mean']:8.1f} | {row['return_var_share_p_force']:5.2f} | "
           f"{row['median_peak_force']:7.1f} | {row['readings_over_60N']:6.1%} | {row['episodes_over_60N']:5.0%} | "
-          f"{row['cut_short_per_chunk']:.3f}", flush=True)
+          f"{row['cut_short_per_chunk']:.3f}" + (f" | {row['wins_over_mean']:>4} / {row['losses_to_mean']}"
+                                                  if "wins_over_mean" in row else ""), flush=True)
     return row
 
 
@@ -88,32 +100,39 @@ def main() -> None:
     parser.add_argument("--n-action-steps", type=int, default=10)
     parser.add_argument("--log-std", type=float, nargs="+", default=[-5.5, -5.0, -6.5, -8.0])
     parser.add_argument("--spaces", nargs="+", default=["env", "normalized"], choices=["env", "normalized"])
-    parser.add_argument("--no-deterministic", action="store_true", help="skip the deterministic row")
+    parser.add_argument("--env-kwargs", type=json.loads, default={},
+                        help='JSON over the checkpoint\'s observation kwargs, e.g. \'{"reward_mode": "shaped"}\'')
+    parser.add_argument("--noise-correlation", type=float, default=0.0,
+                        help="ρ of the sampled chunks' AR(1) noise along the chunk (the cpu zoo file's 0.9)")
+    parser.add_argument("--no-deterministic", action="store_true", help="skip the deterministic row (and wins/losses)")
     parser.add_argument("--json", help="also write the rows here")
     args = parser.parse_args()
     torch.set_num_threads(1)
 
     features = load_act_checkpoint(args.checkpoint)[0].config.input_features
-    env = ChunkStepWrapper(gym.make(args.env, **env_kwargs_from_features(features)), n_action_steps=args.n_action_steps)
+    env = ChunkStepWrapper(gym.make(args.env, **env_kwargs_from_features(features), **args.env_kwargs), n_action_steps=args.n_action_steps)
     seeds = [args.seed * 10_000 + i for i in range(args.episodes)]
     scale = make_policy(args.checkpoint, env, -5.5, "normalized").action_scale[: env.step_action_dim]
     print(f"{args.env}, c = {args.n_action_steps}, {args.episodes} episodes "
           f"(limit {env.spec.max_episode_steps or 512}); action std per joint (rad): "
           f"{np.round(scale.numpy(), 4).tolist()}")
     print(f"{'setting':>22} | success | return mean ± std  |   worst  | p_force  | var share | peak F | >60 N  | "
-          f"ep>60 | cut short")
-    rows = []
+          f"ep>60 | cut short" + ("" if args.no_deterministic else " | wins / losses vs the mean"))
+    rows, mean_episodes = [], None
     if not args.no_deterministic:
         policy = make_policy(args.checkpoint, env, -5.5, "env")
-        rows.append(summarise("deterministic", [rollout(policy, env, s, True) for s in seeds]))
+        mean_episodes = [rollout(policy, env, s, True) for s in seeds]
+        rows.append(summarise("deterministic", mean_episodes))
     for space in args.spaces:
         for log_std in args.log_std:
-            policy = make_policy(args.checkpoint, env, log_std, space)
+            policy = make_policy(args.checkpoint, env, log_std, space, args.noise_correlation)
             torch.manual_seed(0)
-            rows.append(summarise(f"log σ {log_std:+.1f} ({space})", [rollout(policy, env, s, False) for s in seeds]))
+            rows.append(summarise(f"log σ {log_std:+.1f} ({space})", [rollout(policy, env, s, False) for s in seeds],
+                                  mean_episodes))
     if args.json:
         with open(args.json, "w") as f:
             json.dump({"env": args.env, "episodes": args.episodes, "n_action_steps": args.n_action_steps,
+                       "noise_correlation": args.noise_correlation,
                        "action_std": scale.tolist(), "rows": rows}, f, indent=2)
 
 
