@@ -110,7 +110,8 @@ def main() -> None:
     torch.set_num_threads(1)
 
     features = load_act_checkpoint(args.checkpoint)[0].config.input_features
-    env = ChunkStepWrapper(gym.make(args.env, **env_kwargs_from_features(features), **args.env_kwargs), n_action_steps=args.n_action_steps)
+    env_kwargs = {**env_kwargs_from_features(features), **args.env_kwargs}
+    env = ChunkStepWrapper(gym.make(args.env, **env_kwargs), n_action_steps=args.n_action_steps)
     seeds = [args.seed * 10_000 + i for i in range(args.episodes)]
     scale = make_policy(args.checkpoint, env, -5.5, "normalized").action_scale[: env.step_action_dim]
     print(f"{args.env}, c = {args.n_action_steps}, {args.episodes} episodes "

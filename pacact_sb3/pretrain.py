@@ -288,7 +288,8 @@ PRESETS: dict[str, PretrainPreset] = {
     # --progress-state): both tasks revisit a state with a different next action. Measured (50 episodes, seed
     # 1000, 30 demonstrations): Diamond 78% and 46% (training seeds 0, 1; 32% without the flags; the cpu preset
     # 0%); Cross 28%, 0% (training seed 1) and 2% (60 demonstrations): not reliable. README "BC on Diamond and
-    # Cross", benchmarks/bc_diagnosis.py.
+    # Cross", benchmarks/bc_diagnosis.py. The rate stays constant: square_cpu's cosine decay, tried here, scored lower
+    # in 5 of 6 data-scaling cells (results/reproduce/data_scaling/cosine/).
     "cpu_k20": replace(CPU, name="cpu_k20", steps=2_500, save_freq=500).with_policy(chunk_size=20),
     # Square Assembly on 2 CPU cores (robosuite's delta actions at 20 Hz): the cpu preset with K=20 (c0=10 kept) on
     # 200 demonstrations for 6,000 steps (~17 min on one shared thread). K=100 (5 s of deltas) did not fit: 1000
