@@ -12,9 +12,9 @@ Example (README, "Why post-training did not converge")::
 
     .venv/bin/python benchmarks/noise_scale.py --checkpoint runs/bc/Contour/act --env MetalTouch-Contour-v0 \\
         --episodes 50 --log-std -5.5 -5.0 -6.5 -8.0 --spaces env normalized
-    .venv/bin/python benchmarks/noise_scale.py --checkpoint runs/s27/bc_cos_s0 --env SquareAssembly-v0 \
-        --episodes 30 --n-action-steps 8 --log-std -2.5 -2.0 -1.5 --spaces normalized --noise-correlation 0.9 \
-        --env-kwargs '{"reward_mode": "shaped"}'
+    .venv/bin/python benchmarks/noise_scale.py --checkpoint runs/s27/bc_cos_s0 --env SquareAssembly-v0 \\
+        --episodes 30 --n-action-steps 8 --log-std -2.5 -2.0 -1.5 --spaces normalized --noise-correlation 0.9 \\
+        --env-kwargs '{"reward_mode": "shaped", "max_episode_steps": 256}'   # results/SquareAssembly-v0/noise_probe/
 """
 
 from __future__ import annotations
