@@ -39,6 +39,9 @@ if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$want" ]; then
   exit 0
 fi
 [ -x .venv/bin/python ] || "$(find_python312)" -m venv .venv
+# No wheel cache: the CUDA build of torch and its libraries would be stored twice (a CI run once stopped
+# on "No space left on device" during this install).
+export PIP_NO_CACHE_DIR=1
 .venv/bin/python -m pip install -q --upgrade pip
 .venv/bin/python -m pip install -q -e ".[test,dev]"
 .venv/bin/python -m pip install -q --no-deps robosuite==1.5.2 rl_zoo3==2.9.2 huggingface_sb3==3.0
