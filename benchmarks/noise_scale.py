@@ -7,6 +7,10 @@ return the learner sees (env reward, the training episode limit), its worst epis
 penalty makes, force statistics, and how often a chunk is cut short (termination / time limit inside a chunk).
 Beside the deterministic row, each sampled row also counts, on the same reset seeds, the episodes that sampling
 wins (success where the mean fails: the outcomes PPO can learn from) and loses (failure where the mean succeeds).
+With ``--samples K`` every reset seed is rolled K times per sampled row: the row then also says on how many of the
+mean's failures any of the K samples succeeds (the start states that exploration can rescue at all) and the
+success rate of the samples there and on the mean's successes. ``--dim-log-std D=V`` sets log σ of one action
+dimension D (every step of the chunk) to V, e.g. only the gripper's.
 
 Example (README, "Why post-training did not converge")::
 
@@ -15,6 +19,9 @@ Example (README, "Why post-training did not converge")::
     .venv/bin/python benchmarks/noise_scale.py --checkpoint runs/s27/bc_cos_s0 --env SquareAssembly-v0 \\
         --episodes 30 --n-action-steps 8 --log-std -2.5 -2.0 -1.5 --spaces normalized --noise-correlation 0.9 \\
         --env-kwargs '{"reward_mode": "shaped", "max_episode_steps": 256}'   # results/SquareAssembly-v0/noise_probe/
+    .venv/bin/python benchmarks/noise_scale.py --checkpoint runs/s29/bc_cos_s0 --env SquareAssembly-v0 \
+        --episodes 30 --n-action-steps 8 --log-std -2.5 --spaces normalized --noise-correlation 0.9 --samples 8 \
+        --env-kwargs '{"reward_mode": "shaped", "max_episode_steps": 256}'   # results/SquareAssembly-v0/rescue/
 """
 
 from __future__ import annotations
@@ -34,10 +41,23 @@ FORCE_LIMIT = 60.0
 
 
 def make_policy(checkpoint: str, env: ChunkStepWrapper, log_std: float, space: str,
-                correlation: float = 0.0) -> ACTActorCriticPolicy:
-    return ACTActorCriticPolicy(env.observation_space, env.action_space, lambda _: 1e-6, pretrained_path=checkpoint,
-                                log_std_init=log_std, noise_space=space, n_action_steps=env.n_action_steps,
-                                noise_correlation=correlation).eval()
+                correlation: float = 0.0, dim_log_std: dict[int, float] | None = None) -> ACTActorCriticPolicy:
+    policy = ACTActorCriticPolicy(env.observation_space, env.action_space, lambda _: 1e-6, pretrained_path=checkpoint,
+                                  log_std_init=log_std, noise_space=space, n_action_steps=env.n_action_steps,
+                                  noise_correlation=correlation).eval()
+    with torch.no_grad():
+        per_step = policy.log_std.view(env.n_action_steps, -1)  # the chunk's layout: c rows of d_a
+        for dim, value in (dim_log_std or {}).items():
+            per_step[:, dim] = value
+    return policy
+
+
+def dim_override(text: str) -> tuple[int, float]:
+    """``D=V`` (action dimension D, log σ V) for ``--dim-log-std``."""
+    dim, sep, value = text.partition("=")
+    if not sep:
+        raise argparse.ArgumentTypeError(f"expected DIM=LOG_STD (e.g. 6=-0.5), got {text!r}")
+    return int(dim), float(value)
 
 
 def rollout(policy: ACTActorCriticPolicy, env: ChunkStepWrapper, seed: int, deterministic: bool) -> dict:
@@ -65,7 +85,8 @@ def rollout(policy: ACTActorCriticPolicy, env: ChunkStepWrapper, seed: int, dete
             "steps": len(forces)}
 
 
-def summarise(label: str, episodes: list[dict], deterministic: list[dict] | None = None) -> dict:
+def summarise(label: str, episodes: list[dict], deterministic: list[dict] | None = None, samples: int = 1) -> dict:
+    """One row; ``episodes`` holds ``samples`` consecutive rollouts per reset seed, in the seeds' order."""
     returns = np.array([e["return"] for e in episodes])
     p_force = np.array([e["terms"].get("p_force", 0.0) for e in episodes])
     row = {
@@ -80,14 +101,28 @@ def summarise(label: str, episodes: list[dict], deterministic: list[dict] | None
         "cut_short_per_chunk": float(sum(e["cut_short"] for e in episodes) / sum(e["chunks"] for e in episodes)),
     }
     if deterministic is not None:  # the same reset seeds, in order
-        pairs = [(e["success"], d["success"]) for e, d in zip(episodes, deterministic, strict=True)]
-        row["wins_over_mean"] = sum(e and not d for e, d in pairs)
-        row["losses_to_mean"] = sum(d and not e for e, d in pairs)
+        per_seed = np.array([e["success"] for e in episodes], dtype=float).reshape(len(deterministic), samples)
+        mean_ok = np.array([d["success"] for d in deterministic])
+        row["wins_over_mean"] = int(per_seed[~mean_ok].sum())
+        row["losses_to_mean"] = int((1 - per_seed[mean_ok]).sum())
+        if samples > 1:
+            row["samples_per_seed"] = samples
+            row["per_seed_success"] = per_seed.mean(axis=1).tolist()
+            row["mean_failures"] = int((~mean_ok).sum())
+            row["mean_failures_rescued_by_any"] = int((per_seed[~mean_ok].max(axis=1, initial=0) > 0).sum())
+            row["success_on_mean_failures"] = float(per_seed[~mean_ok].mean()) if (~mean_ok).any() else None
+            row["success_on_mean_successes"] = float(per_seed[mean_ok].mean()) if mean_ok.any() else None
     print(f"{label:>22} | {row['success']:6.0%} | {row['return_mean']:8.1f} ± {row['return_std']:7.1f} | "
           f"{row['return_worst']:8.1f} | {row['p_force_mean']:8.1f} | {row['return_var_share_p_force']:5.2f} | "
           f"{row['median_peak_force']:7.1f} | {row['readings_over_60N']:6.1%} | {row['episodes_over_60N']:5.0%} | "
           f"{row['cut_short_per_chunk']:.3f}" + (f" | {row['wins_over_mean']:>4} / {row['losses_to_mean']}"
                                                   if "wins_over_mean" in row else ""), flush=True)
+    if "mean_failures" in row:
+        rate = lambda key: "-" if row[key] is None else f"{row[key]:.0%}"  # noqa: E731
+        print(f"{'':>22}   {samples} samples per seed: {row['mean_failures_rescued_by_any']} of the mean's "
+              f"{row['mean_failures']} failures rescued by at least one; sample success there "
+              f"{rate('success_on_mean_failures')}, on the mean's successes {rate('success_on_mean_successes')}",
+              flush=True)
     return row
 
 
@@ -104,6 +139,9 @@ def main() -> None:
                         help='JSON over the checkpoint\'s observation kwargs, e.g. \'{"reward_mode": "shaped"}\'')
     parser.add_argument("--noise-correlation", type=float, default=0.0,
                         help="ρ of the sampled chunks' AR(1) noise along the chunk (the cpu zoo file's 0.9)")
+    parser.add_argument("--samples", type=int, default=1, help="sampled rollouts per reset seed and setting")
+    parser.add_argument("--dim-log-std", type=dim_override, nargs="+", default=[], metavar="DIM=LOG_STD",
+                        help="log σ of one action dimension in every chunk step, over --log-std (e.g. 6=-0.5)")
     parser.add_argument("--no-deterministic", action="store_true", help="skip the deterministic row (and wins/losses)")
     parser.add_argument("--json", help="also write the rows here")
     args = parser.parse_args()
@@ -124,16 +162,19 @@ def main() -> None:
         policy = make_policy(args.checkpoint, env, -5.5, "env")
         mean_episodes = [rollout(policy, env, s, True) for s in seeds]
         rows.append(summarise("deterministic", mean_episodes))
+    overrides = dict(args.dim_log_std)
+    suffix = "".join(f", d{dim} {value:+.1f}" for dim, value in overrides.items())
     for space in args.spaces:
         for log_std in args.log_std:
-            policy = make_policy(args.checkpoint, env, log_std, space, args.noise_correlation)
+            policy = make_policy(args.checkpoint, env, log_std, space, args.noise_correlation, overrides)
             torch.manual_seed(0)
-            rows.append(summarise(f"log σ {log_std:+.1f} ({space})", [rollout(policy, env, s, False) for s in seeds],
-                                  mean_episodes))
+            episodes = [rollout(policy, env, s, False) for s in seeds for _ in range(args.samples)]
+            rows.append(summarise(f"log σ {log_std:+.1f} ({space}{suffix})", episodes, mean_episodes, args.samples))
     if args.json:
         with open(args.json, "w") as f:
             json.dump({"env": args.env, "episodes": args.episodes, "n_action_steps": args.n_action_steps,
-                       "noise_correlation": args.noise_correlation,
+                       "noise_correlation": args.noise_correlation, "samples": args.samples,
+                       "dim_log_std": overrides,
                        "action_std": scale.tolist(), "rows": rows}, f, indent=2)
 
 

@@ -4,6 +4,7 @@ paper's defaults)."""
 
 import inspect
 
+import gymnasium as gym
 import numpy as np
 import pacact_envs  # noqa: F401  (registers the env ids)
 import pytest
@@ -241,3 +242,33 @@ def test_log_std_schedule_is_set_per_rollout_and_not_learned(state_ckpt, tmp_pat
     assert not torch.equal(learned.policy.log_std, torch.full_like(learned.policy.log_std, -2.0))
     with pytest.raises(ValueError, match="log_std_anneal"):
         _model(state_ckpt, log_std_final=-4.0, log_std_anneal=0.0)
+
+
+def _noise_probe():
+    """benchmarks/noise_scale.py, the diagnosis script behind the σ options, as a module."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).parents[1] / "benchmarks" / "noise_scale.py"
+    spec = importlib.util.spec_from_file_location("noise_scale", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_noise_probe_overrides_one_dimension_and_counts_rescues(state_ckpt):
+    probe = _noise_probe()
+    env = ChunkStepWrapper(gym.make(ENV_ID, **STATE_ONLY), n_action_steps=8)
+    policy = probe.make_policy(str(state_ckpt), env, -2.5, "normalized", 0.9, {5: -0.5})
+    per_step = policy.log_std.detach().view(8, -1)
+    assert torch.all(per_step[:, 5] == -0.5) and torch.all(per_step[:, :5] == -2.5)
+    # 3 seeds, 2 samples each: the mean fails seeds 0 and 1, succeeds on 2
+    mean = [{"success": ok} for ok in (False, False, True)]
+    sampled = [True, False, False, False, True, False]
+    episodes = [{"success": ok, "return": 0.0, "terms": {}, "peak_force": 0.0, "over_limit": 0.0, "steps": 1,
+                 "cut_short": 0, "chunks": 1} for ok in sampled]
+    row = probe.summarise("test", episodes, mean, samples=2)
+    assert (row["wins_over_mean"], row["losses_to_mean"]) == (1, 1)
+    assert (row["mean_failures"], row["mean_failures_rescued_by_any"]) == (2, 1)
+    assert row["per_seed_success"] == [0.5, 0.0, 0.5]
+    assert row["success_on_mean_failures"] == 0.25 and row["success_on_mean_successes"] == 0.5
