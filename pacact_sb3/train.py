@@ -71,12 +71,14 @@ class ForceEvalCallback(BaseCallback):
         self._last_eval = 0
 
     def _on_training_start(self) -> None:
-        self._last_eval = self.num_timesteps  # a resumed run continues the schedule
         saved = self.save_path / "eval" / "evaluations.npz"
         if saved.exists():  # resumed: the best so far stays the bar a new best_model.zip must beat
             self.history = [tuple(row) for row in np.load(saved)["history"].tolist()]
             self.best_success = max(success for _, success, _ in self.history)
-        elif self.num_timesteps == 0:
+        # a resumed run continues the schedule: eval_freq after its last evaluation (else the grid below its step)
+        grid = self.num_timesteps // self.eval_freq * self.eval_freq
+        self._last_eval = int(self.history[-1][0]) if self.history else grid
+        if not saved.exists() and self.num_timesteps == 0:
             self.run_evaluation()  # step 0: the pretrained policy is the first candidate for best_model.zip
 
     def _on_step(self) -> bool:

@@ -103,22 +103,23 @@ def test_bad_yaml_names_file_section_and_key(tmp_path, yaml_text, message):
 
 
 def test_train_writes_run_folder_and_exports(conf, state_ckpt, tmp_path):
-    final = train(ENV_ID, conf, pretrained=state_ckpt, log_folder=tmp_path / "logs", save_freq=16, eval_freq=16,
+    final = train(ENV_ID, conf, pretrained=state_ckpt, log_folder=tmp_path / "logs", save_freq=16, eval_freq=24,
                   eval_episodes=1, eval_max_steps=16, progress_bar=False, verbose=0)
     run_dir = final.parent
     assert final.exists() and (run_dir / "config.yml").exists() and (run_dir / "best_model.zip").exists()
     assert latest_checkpoint(run_dir) is not None
     history = np.load(run_dir / "eval" / "evaluations.npz")["history"]
-    assert history[0, 0] == 0 and len(history) >= 2  # the pretrained policy first, then every 16 chunk steps
+    assert history[:, 0].tolist() == [0, 24]  # the pretrained policy first, then every 24 chunk steps (run ends at 32)
     assert list((run_dir / "tb").rglob("events.out.tfevents*"))
     model = PACPPO.load(final)
     assert model.num_timesteps >= 32
 
     # a longer run in the same folder continues from the final model, validation history kept
-    train(ENV_ID, conf, pretrained=state_ckpt, log_folder=tmp_path / "logs", save_freq=16, eval_freq=16,
+    train(ENV_ID, conf, pretrained=state_ckpt, log_folder=tmp_path / "logs", save_freq=16, eval_freq=24,
           eval_episodes=1, eval_max_steps=16, progress_bar=False, verbose=0, n_timesteps=model.num_timesteps + 32)
     resumed = np.load(run_dir / "eval" / "evaluations.npz")["history"]
-    assert np.array_equal(resumed[: len(history)], history) and resumed[len(history):, 0].min() > history[-1, 0]
+    assert np.array_equal(resumed[: len(history)], history)
+    assert resumed[len(history):, 0].tolist() == [48]  # the schedule goes on from the last evaluation, not from 32
 
     out = tmp_path / "exported"
     assert main(["export", "--model", str(final), "--out", str(out)]) == 0
