@@ -19,8 +19,8 @@ Example (README, "Why post-training did not converge")::
     .venv/bin/python benchmarks/noise_scale.py --checkpoint runs/s27/bc_cos_s0 --env SquareAssembly-v0 \\
         --episodes 30 --n-action-steps 8 --log-std -2.5 -2.0 -1.5 --spaces normalized --noise-correlation 0.9 \\
         --env-kwargs '{"reward_mode": "shaped", "max_episode_steps": 256}'   # results/SquareAssembly-v0/noise_probe/
-    .venv/bin/python benchmarks/noise_scale.py --checkpoint runs/s29/bc_cos_s0 --env SquareAssembly-v0 \
-        --episodes 30 --n-action-steps 8 --log-std -2.5 --spaces normalized --noise-correlation 0.9 --samples 8 \
+    .venv/bin/python benchmarks/noise_scale.py --checkpoint runs/s29/bc_cos_s0 --env SquareAssembly-v0 \\
+        --episodes 30 --n-action-steps 8 --log-std -2.5 --spaces normalized --noise-correlation 0.9 --samples 8 \\
         --env-kwargs '{"reward_mode": "shaped", "max_episode_steps": 256}'   # results/SquareAssembly-v0/rescue/
 """
 
