@@ -100,6 +100,9 @@ def rl_mechanism(logs: str, chunk: int, until: int | None = None) -> None:
                 series.setdefault(tag, {}).update({e.step: e.value for e in events.Scalars(tag)
                                                    if until is None or e.step <= until})
         scalars = {tag: np.array([v for _, v in sorted(values.items())]) for tag, values in series.items()}
+        if "train/explained_variance" not in scalars:  # a run that has not finished its first update yet
+            print(f"{run.rsplit('/', 1)[1]}: no update logged yet")
+            continue
         chunks = max(series["rollout/ep_len_mean"])
         length = scalars["rollout/ep_len_mean"].mean()  # control steps
         success = scalars["rollout/success_rate"]
