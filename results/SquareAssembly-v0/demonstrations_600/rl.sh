@@ -10,11 +10,14 @@ LANE=$1; R=runs/s30
 wall() { echo "WALL $1 $(( $(date +%s) - $2 )) s" >> $R/timings.txt; }
 rate() { .venv/bin/python -c "import json,sys; (r,)=json.load(open(sys.argv[1])).values(); e=r['per_episode']; print(sum(x['success'] for x in e)/len(e))" $1; }
 until [ -e $R/val_bc400/results.json ] && [ -e $R/val_bc600/results.json ]; do sleep 15; done
-if [ ! -e $R/chosen ]; then
+# (As first run, both lanes made the choice at once; lane b read an empty choice, failed to train and was rerun:
+# lane a alone chooses now, lane b waits for it.)
+if [ $LANE = a ] && [ ! -e $R/chosen ]; then
   v4=$(rate $R/val_bc400/results.json); v6=$(rate $R/val_bc600/results.json)
   .venv/bin/python -c "import sys; print('bc400' if float(sys.argv[1]) > float(sys.argv[2]) else 'bc600')" $v4 $v6 > $R/chosen.tmp
   echo "validation bc400 $v4 bc600 $v6 -> $(cat $R/chosen.tmp)" >> $R/timings.txt; mv $R/chosen.tmp $R/chosen
 fi
+until [ -s $R/chosen ]; do sleep 5; done
 BC=$R/$(cat $R/chosen); L=$R/logs/pac_ppo/SquareAssembly-v0
 test_zip() {  # seed
   local out=$R/eval_s$1.json; [ -e $out ] && return; local s=$(date +%s)
