@@ -5,27 +5,23 @@ BC (runs/s30, with runs/s30/longer's continuations to 2.4e4 chunks).
     .venv/bin/python results/SquareAssembly-v0/demonstrations_600/plot_rollouts.py
 """
 
-import glob
 from pathlib import Path
 
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
-from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+from pacact_sb3.reproduce.trajectory import rollout_success
 
 RUNS = {"200 demonstrations (BC 46.7%)": ["runs/s29/control/logs"],
         "600 demonstrations (BC 43.3%)": ["runs/s30/logs", "runs/s30/longer/logs"]}
 
 
 def curve(run_dirs: list[str], seed: int) -> tuple[list[int], list[float]]:
-    points: dict[int, float] = {}
+    points: dict[float, float] = {}  # a continued run's folder holds a copy of the first part's log: keyed by step
     for logs in run_dirs:
-        for part in sorted(glob.glob(f"{logs}/pac_ppo/SquareAssembly-v0_s{seed}/tb/PACPPO_*")):
-            events = EventAccumulator(part)
-            events.Reload()
-            if "rollout/success_rate" in events.Tags()["scalars"]:
-                points.update({e.step: e.value for e in events.Scalars("rollout/success_rate")})
+        points.update(rollout_success(Path(f"{logs}/pac_ppo/SquareAssembly-v0_s{seed}")))
     steps = sorted(points)
     return steps, [points[s] for s in steps]
 
