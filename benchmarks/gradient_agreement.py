@@ -40,11 +40,11 @@ def rollout_gradient(model: PACPPO) -> np.ndarray:
     policy.optimizer.zero_grad()
     buffer = model.rollout_buffer
     n = buffer.buffer_size * buffer.n_envs
-    for data in buffer.get(model.batch_size):
+    mean, std = float(buffer.advantages.mean()), float(buffer.advantages.std(ddof=1))  # PPO's normalisation,
+    for data in buffer.get(model.batch_size):                                         # over the whole rollout
         chunk_steps = data.chunk_steps if model.cut_short == "executed" else None
         _, log_prob, _ = policy.evaluate_actions(data.observations, data.actions, chunk_steps)
-        advantages = torch.as_tensor(buffer.advantages.flatten())
-        advantages = (data.advantages - advantages.mean()) / (advantages.std() + 1e-8)  # PPO's, over the rollout
+        advantages = (data.advantages - mean) / (std + 1e-8)
         (-(advantages * log_prob).sum() / n).backward()  # Eq. (6) at ratio 1: −mean(Â ∇ log π)
     grad = torch.cat([p.grad.flatten() for p in params]).detach().cpu().numpy().astype(np.float64)
     policy.optimizer.zero_grad()

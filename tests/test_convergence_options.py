@@ -244,20 +244,20 @@ def test_log_std_schedule_is_set_per_rollout_and_not_learned(state_ckpt, tmp_pat
         _model(state_ckpt, log_std_final=-4.0, log_std_anneal=0.0)
 
 
-def _noise_probe():
-    """benchmarks/noise_scale.py, the diagnosis script behind the σ options, as a module."""
+def _benchmark(name: str):
+    """benchmarks/NAME.py (a diagnosis script behind the README's figures) as a module."""
     import importlib.util
     from pathlib import Path
 
-    path = Path(__file__).parents[1] / "benchmarks" / "noise_scale.py"
-    spec = importlib.util.spec_from_file_location("noise_scale", path)
+    path = Path(__file__).parents[1] / "benchmarks" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(name, path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
 
 
 def test_noise_probe_overrides_one_dimension_and_counts_rescues(state_ckpt):
-    probe = _noise_probe()
+    probe = _benchmark("noise_scale")
     env = ChunkStepWrapper(gym.make(ENV_ID, **STATE_ONLY), n_action_steps=8)
     policy = probe.make_policy(str(state_ckpt), env, -2.5, "normalized", 0.9, {5: -0.5})
     per_step = policy.log_std.detach().view(8, -1)
@@ -272,3 +272,23 @@ def test_noise_probe_overrides_one_dimension_and_counts_rescues(state_ckpt):
     assert (row["mean_failures"], row["mean_failures_rescued_by_any"]) == (2, 1)
     assert row["per_seed_success"] == [0.5, 0.0, 0.5]
     assert row["success_on_mean_failures"] == 0.25 and row["success_on_mean_successes"] == 0.5
+
+
+def test_gradient_agreement_is_the_whole_rollouts_surrogate_gradient(state_ckpt):
+    """benchmarks/gradient_agreement.py: summed over minibatches, the gradient is that of −mean(Â ∇ log π) over the
+    whole rollout, its advantages normalised once over it (not per minibatch), on the ACT parameters only."""
+    probe = _benchmark("gradient_agreement")
+    model = _model(state_ckpt, batch_size=4)
+    _collect(model)
+    grad = probe.rollout_gradient(model)
+
+    policy = model.policy
+    data = next(model.rollout_buffer.get(None))
+    _, log_prob, _ = policy.evaluate_actions(data.observations, data.actions, data.chunk_steps)
+    advantages = (data.advantages - data.advantages.mean()) / (data.advantages.std() + 1e-8)
+    params = [p for p in policy.actor.parameters() if p.requires_grad]
+    expected = torch.cat([g.flatten() for g in torch.autograd.grad(-(advantages * log_prob).mean(), params)])
+    assert np.linalg.norm(grad) > 0
+    np.testing.assert_allclose(grad, expected.numpy(), rtol=1e-4, atol=1e-7)
+    assert all(p.grad is None or not p.grad.any() for p in policy.parameters())  # nothing left for an optimizer
+    assert probe.mean_cosine([grad, 2 * grad, -grad]) == pytest.approx(-1 / 3)
