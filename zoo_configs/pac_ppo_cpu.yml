@@ -62,7 +62,8 @@ MetalTouch-Cross-v0:
 # (`pacact collect --handle-state`; `pacact demo` records what this section observes).
 # Measured figures: README, "Square Assembly"; results/SquareAssembly-v0/.
 SquareAssembly-v0:
-  n_envs: 4                       # paper 16: 2 cores
+  n_envs: 4                       # paper 16: 2 cores; 16 here measured no better at the same chunks (56.3% vs 58.0%,
+                                  # results/SquareAssembly-v0/n_envs_16/) and no faster per chunk
   n_timesteps: !!float 2.4e4      # 2.4e4 chunks x 8 = 1.9e5 control steps (paper budget ~3.2e5), ~850 episodes at
                                   # the 256-step horizon: 3 seeds at once take ~80 min on 2 cores (README)
   policy: 'ACTPolicy'
