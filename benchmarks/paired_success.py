@@ -9,9 +9,10 @@ Each file is an ``EvaluationResult`` as ``pacact demo`` writes it (``eval_*.json
 import argparse
 import json
 from math import comb
+from pathlib import Path
 
 
-def successes(path: str) -> dict[int, bool]:
+def successes(path: str | Path) -> dict[int, bool]:
     return {episode["seed"]: bool(episode["success"]) for episode in json.load(open(path))["episodes"]}
 
 
@@ -21,6 +22,24 @@ def mcnemar_p(wins: int, losses: int) -> float:
     return min(1.0, 2 * sum(comb(n, i) for i in range(min(wins, losses) + 1)) / 2**n) if n else 1.0
 
 
+def success_rate(path: str | Path) -> float:
+    episodes = successes(path)
+    return sum(episodes.values()) / len(episodes)
+
+
+def paired(baseline: str | Path, other: str | Path) -> dict[str, float]:
+    """Wins (``other`` succeeds where ``baseline`` fails), losses and the exact McNemar p of two evaluations.
+
+    :raises ValueError: when the two hold different test episodes.
+    """
+    base, new = successes(baseline), successes(other)
+    if new.keys() != base.keys():
+        raise ValueError(f"{other} and {baseline} hold different test episodes")
+    wins = sum(new[k] and not base[k] for k in base)
+    losses = sum(base[k] and not new[k] for k in base)
+    return {"wins": wins, "losses": losses, "p": mcnemar_p(wins, losses)}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("baseline")
@@ -28,13 +47,13 @@ def main() -> None:
     args = parser.parse_args()
     base = successes(args.baseline)
     for path in args.others:
+        try:
+            result = paired(args.baseline, path)
+        except ValueError as err:
+            raise SystemExit(str(err)) from err
         other = successes(path)
-        if other.keys() != base.keys():
-            raise SystemExit(f"{path} and {args.baseline} hold different test episodes")
-        wins = sum(other[k] and not base[k] for k in base)
-        losses = sum(base[k] and not other[k] for k in base)
         print(f"{path}: {sum(other.values())}/{len(other)} vs {sum(base.values())}/{len(base)}; "
-              f"wins {wins}, losses {losses}, exact McNemar p = {mcnemar_p(wins, losses):.3f}")
+              f"wins {result['wins']}, losses {result['losses']}, exact McNemar p = {result['p']:.3f}")
 
 
 if __name__ == "__main__":

@@ -12,26 +12,15 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, "benchmarks")
-from paired_success import mcnemar_p, successes  # noqa: E402
+from paired_success import paired, success_rate  # noqa: E402
 
 S30, S31, RL = Path("runs/s30"), Path("runs/s31"), Path("runs/s31/bc12k")
 OUT = Path(__file__).parent / "summary.json"
 
 
-def rate(path: Path) -> float:
-    episodes = successes(str(path))
-    return sum(episodes.values()) / len(episodes)
-
-
 def validation(folder: Path) -> float:
     (result,) = json.loads((folder / "results.json").read_text()).values()
     return sum(e["success"] for e in result["per_episode"]) / len(result["per_episode"])
-
-
-def paired(base: Path, other: Path) -> dict[str, float]:
-    a, b = successes(str(base)), successes(str(other))
-    wins, losses = sum(b[s] and not a[s] for s in a), sum(a[s] and not b[s] for s in a)
-    return {"wins": wins, "losses": losses, "p": mcnemar_p(wins, losses)}
 
 
 def walls(path: Path) -> dict[str, int]:
@@ -42,7 +31,7 @@ BCS = {"6000 steps, seed 0 (runs/s30/bc600)": (S30 / "eval_bc600.json", S30 / "v
        "6000 steps, seed 1 (runs/s31/bc600_s1)": (S31 / "eval_bc600_s1.json", S31 / "val_bc600_s1"),
        "12000 steps, seed 0 (runs/s31/bc600_12k)": (S31 / "eval_bc600_12k.json", S31 / "val_bc600_12k")}
 seeds = [s for s in ("22", "32", "42") if (RL / f"eval_s{s}.json").exists()]
-finals = {s: rate(RL / f"eval_s{s}.json") for s in seeds}
+finals = {s: success_rate(RL / f"eval_s{s}.json") for s in seeds}
 summary = {
     "command": "bc.sh a & bc.sh b, then rl_12k.sh 22 & rl_12k.sh 32 (this folder), then this script",
     "commit": subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip(),
@@ -50,12 +39,12 @@ summary = {
     "episodes": 150,
     "test_reset_seeds": [22, 32, 42],
     "dataset": "runs/s30/dataset600 (600 expert demonstrations, 92,578 frames)",
-    "bc_test_success": {name: rate(test) for name, (test, _) in BCS.items()},
+    "bc_test_success": {name: success_rate(test) for name, (test, _) in BCS.items()},
     "bc_validation_success": {name: validation(val) for name, (_, val) in BCS.items()},
     "bc_paired_vs_6000_seed_0": {name: paired(S30 / "eval_bc600.json", test) for name, (test, _) in
                                  list(BCS.items())[1:]},
     "bc": "runs/s31/bc600_12k (chosen on validation)",
-    "bc_success": rate(S31 / "eval_bc600_12k.json"),
+    "bc_success": success_rate(S31 / "eval_bc600_12k.json"),
     "chunks_per_seed": 12032,
     "final_success": finals,
     "final_success_mean_std": ({"mean": statistics.fmean(finals.values()), "std": statistics.pstdev(finals.values())}

@@ -12,22 +12,10 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, "benchmarks")
-from paired_success import mcnemar_p, successes  # noqa: E402
+from paired_success import paired, success_rate  # noqa: E402
 
 RUNS, CONTROL, BC = Path("runs/s31"), Path("runs/s30/longer"), Path("runs/s30/eval_bc600.json")
 OUT = Path(__file__).parent / "summary.json"
-
-
-def rate(path: Path) -> float:
-    episodes = successes(str(path))
-    return sum(episodes.values()) / len(episodes)
-
-
-def paired(base: Path, other: Path) -> dict[str, float]:
-    a, b = successes(str(base)), successes(str(other))
-    wins = sum(b[s] and not a[s] for s in a)
-    losses = sum(a[s] and not b[s] for s in a)
-    return {"wins": wins, "losses": losses, "p": mcnemar_p(wins, losses)}
 
 
 def mean_std(values: dict[str, float]) -> dict[str, float]:
@@ -35,8 +23,8 @@ def mean_std(values: dict[str, float]) -> dict[str, float]:
 
 
 seeds = [s for s in ("22", "32", "42") if (RUNS / f"eval_s{s}.json").exists()]
-finals = {s: rate(RUNS / f"eval_s{s}.json") for s in seeds}
-control = {s: rate(CONTROL / f"eval_s{s}.json") for s in seeds}
+finals = {s: success_rate(RUNS / f"eval_s{s}.json") for s in seeds}
+control = {s: success_rate(CONTROL / f"eval_s{s}.json") for s in seeds}
 walls = dict(re.findall(r"^WALL (\S+) (\d+) s$", (RUNS / "timings.txt").read_text(), re.M))
 summary = {
     "command": "n16.sh a & n16.sh b (this folder; lane a's seed 42 was stopped after seeds 22/32), then this script",
@@ -45,7 +33,7 @@ summary = {
     "episodes": 150,
     "test_reset_seeds": [22, 32, 42],
     "bc": "runs/s30/bc600 (square_cpu, 6,000 steps, training seed 0, 600 demonstrations)",
-    "bc_success": rate(BC),
+    "bc_success": success_rate(BC),
     "change": "n_envs 16 (paper) instead of 4: 1,024 chunks per PPO update instead of 256",
     "chunks_per_seed": 23552,
     "control_chunks_per_seed": 24064,
