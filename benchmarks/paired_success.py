@@ -3,7 +3,8 @@
     python benchmarks/paired_success.py runs/exp/Square5/eval_bc.json runs/exp/Square5/eval_final_s22.json
 
 Each file is an ``EvaluationResult`` as ``pacact demo`` writes it (``eval_*.json``: ``episodes`` with ``seed`` and
-``success``); the two must hold the same reset seeds.
+``success``) or the ``results.json`` of a one-policy ``pacact eval`` (its ``per_episode``); the two must hold the
+same reset seeds.
 """
 
 import argparse
@@ -13,7 +14,13 @@ from pathlib import Path
 
 
 def successes(path: str | Path) -> dict[int, bool]:
-    return {episode["seed"]: bool(episode["success"]) for episode in json.load(open(path))["episodes"]}
+    data = json.load(open(path))
+    if not isinstance(data.get("episodes"), list):  # pacact eval's results.json: {policy: {..., "per_episode"}}
+        if len(data) != 1:
+            raise ValueError(f"{path} holds {len(data)} policies ({', '.join(data)}); pass a one-policy evaluation")
+        (data,) = data.values()
+        data = {"episodes": data["per_episode"]}
+    return {episode["seed"]: bool(episode["success"]) for episode in data["episodes"]}
 
 
 def mcnemar_p(wins: int, losses: int) -> float:
