@@ -2,7 +2,7 @@
 # s31: PAC-ACT from the 600-demonstration BC pretrained 12,000 steps (runs/s31/bc600_12k: square_cpu with steps and
 # cosine over 12,000, training seed 0), chosen on validation: 46.7% (14/30) against 36.7% for the 6,000-step BCs of
 # seeds 0 and 1. pac_ppo_cpu.yml unchanged, 1.2e4 chunks (as session 30's runs from the 6,000-step BC: 63.3 / 55.3 /
-# 56.7%), final models on the 150 test episodes. Lane $1 = training seed (22 | 32). (A first start of this script
+# 56.7%), final models on the 150 test episodes. Lane $1 = training seed (22 | 32 | 42). (A first start of this script
 # from the seed-1 BC was stopped after 6 min, when the 12,000-step BC's evaluations came in.)
 set -uo pipefail
 cd /work/main; export OMP_NUM_THREADS=1 MKL_NUM_THREADS=1 HF_HUB_OFFLINE=1

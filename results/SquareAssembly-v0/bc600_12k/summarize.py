@@ -33,7 +33,7 @@ BCS = {"6000 steps, seed 0 (runs/s30/bc600)": (S30 / "eval_bc600.json", S30 / "v
 seeds = [s for s in ("22", "32", "42") if (RL / f"eval_s{s}.json").exists()]
 finals = {s: success_rate(RL / f"eval_s{s}.json") for s in seeds}
 summary = {
-    "command": "bc.sh a & bc.sh b, then rl_12k.sh 22 & rl_12k.sh 32 (this folder), then this script",
+    "command": "bc.sh a & bc.sh b, then rl_12k.sh 22 & rl_12k.sh 32, then rl_12k.sh 42 (this folder), then this script",
     "commit": subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip(),
     "env_id": "SquareAssembly-v0",
     "episodes": 150,
