@@ -2,7 +2,9 @@
 PAC-ACT runs of ``pacact train`` log folders, one colour per ``--run`` and one line style per training seed.
 
 ``--run LABEL=LOGS[,LOGS...]``: a continued run's copy of its folder comes after the first (its log holds a copy
-of the first part's, so the points are keyed by chunk step). Example (results/SquareAssembly-v0/n_envs_16/)::
+of the first part's, so the points are keyed by chunk step). ``--control-steps`` puts control steps on the x axis
+(chunk steps × each run's c, read from its ``config.yml``), for runs of different c. Example
+(results/SquareAssembly-v0/n_envs_16/)::
 
     .venv/bin/python benchmarks/plot_rollouts.py --env SquareAssembly-v0 \\
         --run "4 envs (control)=runs/s30/logs,runs/s30/longer/logs" --run "16 envs=runs/s31/logs" \\
@@ -13,6 +15,7 @@ import argparse
 from pathlib import Path
 
 import matplotlib
+import yaml
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
@@ -23,10 +26,21 @@ COLORS = ("tab:gray", "tab:blue", "tab:orange", "tab:green")
 STYLES = ("-", "--", ":", "-.")
 
 
-def curve(run_dirs: list[str], env_id: str, seed: int) -> tuple[list[float], list[float]]:
+def executed_actions(run_dir: Path) -> int:
+    """c of a run: its ChunkStepWrapper's ``n_action_steps`` in the ``config.yml`` that ``pacact train`` saved."""
+    wrappers = yaml.safe_load((run_dir / "config.yml").read_text())["hyperparams"]["env_wrapper"]
+    (c,) = [kwargs["n_action_steps"] for wrapper in wrappers for name, kwargs in wrapper.items()
+            if name.endswith("ChunkStepWrapper")]
+    return int(c)
+
+
+def curve(run_dirs: list[str], env_id: str, seed: int, control_steps: bool) -> tuple[list[float], list[float]]:
     points: dict[float, float] = {}
     for logs in run_dirs:
-        points.update(rollout_success(Path(f"{logs}/pac_ppo/{env_id}_s{seed}")))
+        run_dir = Path(f"{logs}/pac_ppo/{env_id}_s{seed}")
+        if run_dir.is_dir():
+            c = executed_actions(run_dir) if control_steps else 1
+            points.update({step * c: value for step, value in rollout_success(run_dir)})
     steps = sorted(points)
     return steps, [points[s] for s in steps]
 
@@ -37,6 +51,7 @@ def main() -> None:
     parser.add_argument("--run", action="append", required=True, help="LABEL=LOGS[,LOGS...]")
     parser.add_argument("--seeds", type=int, nargs="+", default=[22, 32, 42])
     parser.add_argument("--out", required=True)
+    parser.add_argument("--control-steps", action="store_true", help="x axis in control steps (chunk steps x c)")
     args = parser.parse_args()
     if len(args.run) > len(COLORS) or len(args.seeds) > len(STYLES):
         parser.error(f"at most {len(COLORS)} runs and {len(STYLES)} seeds")
@@ -47,10 +62,10 @@ def main() -> None:
         if not sep:
             parser.error(f"--run {spec!r}: expected LABEL=LOGS[,LOGS...]")
         for seed, style in zip(args.seeds, STYLES, strict=False):
-            steps, values = curve(dirs.split(","), args.env, seed)
+            steps, values = curve(dirs.split(","), args.env, seed, args.control_steps)
             if steps:
                 ax.plot(steps, values, style, color=color, label=f"{label}, seed {seed}")
-    ax.set_xlabel("chunk steps")
+    ax.set_xlabel("control steps" if args.control_steps else "chunk steps")
     ax.set_ylabel("training rollout success (last 100 episodes)")
     ax.set_title(f"{args.env}: PAC-ACT's stochastic rollouts")
     ax.legend(fontsize=7)

@@ -64,10 +64,10 @@ MetalTouch-Cross-v0:
 SquareAssembly-v0:
   n_envs: 4                       # paper 16: 2 cores; 16 here measured no better at the same chunks (56.3% vs 58.0%,
                                   # results/SquareAssembly-v0/n_envs_16/) and no faster per chunk
-  n_timesteps: !!float 2.4e4      # 2.4e4 chunks x 8 = 1.9e5 control steps (paper budget ~3.2e5), ~850 episodes at
-                                  # the 256-step horizon: 3 seeds at once take ~80 min on 2 cores (README)
+  n_timesteps: !!float 2.4e4      # 2.4e4 chunks x 2 = 4.8e4 control steps (paper budget ~3.2e5), ~270 episodes:
+                                  # ~1,000 s per seed, two at once on 2 cores (at c = 8, 1.9e5 steps took ~50 min)
   policy: 'ACTPolicy'
-  n_steps: 64                     # 64 chunks = 512 control steps: two 256-step training episodes per env per rollout
+  n_steps: 64                     # 64 chunks = 128 control steps per env per rollout (SB3 bootstraps the rest)
   batch_size: 32                  # paper
   n_epochs: 4                     # paper 8: the update dominates on CPU
   gamma: 0.99                     # paper
@@ -81,9 +81,11 @@ SquareAssembly-v0:
   beta2: 2.0                      # paper
   env_wrapper:
     - pacact_sb3.ChunkStepWrapper:
-        n_action_steps: 8         # paper; unlike Metal Touch, executing 8 of the square_cpu policy's c0 = 10
-                                  # gains (it replans more often): untrained, deterministic, 24.0% vs BC 17.3% on
-                                  # the 150 test episodes (earlier 11/50 vs 5/50)
+        n_action_steps: 2         # paper 8. The BC replanning every 2 steps instead of its c0 = 10 scores 77.3% vs
+                                  # 63.3% on the 150 test episodes (600-demonstration, 12,000-step BC; 59.3% vs
+                                  # 43.3% for a 6,000-step one), and PAC-ACT from it 79.8% at c = 2 vs 65.6% at
+                                  # c = 8 (3 seeds; results/SquareAssembly-v0/chunk_length/). Runs before session
+                                  # 32 (Square5, ...) used 8
   env_kwargs:
     cameras: []                   # state-only variant: eef pose + gripper, the nut's pose
     environment_state: true
