@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# s32: PAC-ACT executing c = 2 actions per chunk instead of the paper's 8, from the 12,000-step 600-demonstration BC
+# (runs/s31/bc600_12k). Why: LeRobot running that BC with n_action_steps 10 / 8 / 4 / 2 / 1 scores 46.7 / 53.3 /
+# 63.3 / 76.7 / ~60% on the 30 validation episodes (runs/s32/csweep.sh). pac_ppo_cpu.yml's SquareAssembly-v0
+# section with only the ChunkStepWrapper's n_action_steps changed (-params), 2.4e4 chunks (the section's budget;
+# 4.8e4 control steps), final models on the 150 test episodes. Usage: rl_c2.sh SEED.
+set -uo pipefail
+cd /work/main; export OMP_NUM_THREADS=1 MKL_NUM_THREADS=1 HF_HUB_OFFLINE=1
+S=$1; R=runs/s32/c2; BC=runs/s31/bc600_12k; L=$R/logs/pac_ppo/SquareAssembly-v0_s$S; mkdir -p $R
+wall() { echo "WALL $1 $(( $(date +%s) - $2 )) s" >> $R/timings.txt; }
+s=$(date +%s)
+[ -e $L/final_model.zip ] || .venv/bin/pacact train --algo pac_ppo --env SquareAssembly-v0 \
+  -conf zoo_configs/pac_ppo_cpu.yml --pretrained $BC -f $R/logs --seed $S -n 24000 --eval-freq 0 --save-freq 2000 \
+  --no-progress -params "env_wrapper:[{'pacact_sb3.ChunkStepWrapper': {'n_action_steps': 2}}]" > $R/train_s$S.log 2>&1
+wall train_s$S $s; s=$(date +%s)
+out=$R/eval_s$S.json
+[ -e $out ] || .venv/bin/python -c "
+import json
+from pacact_sb3.demo import _evaluate_one
+r = _evaluate_one(('$L/final_model.zip', 'PAC-ACT c=2 s$S final', 'SquareAssembly-v0', [22, 32, 42], 50, None))
+open('$out.tmp', 'w').write(json.dumps(r))
+" && mv $out.tmp $out
+wall test_s$S $s
+echo DONE $S
