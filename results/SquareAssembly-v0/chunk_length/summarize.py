@@ -15,6 +15,7 @@ sys.path.insert(0, "benchmarks")
 from paired_success import paired, success_rate  # noqa: E402
 
 S31, S32, RL, LONGER = Path("runs/s31"), Path("runs/s32"), Path("runs/s32/c2"), Path("runs/s32/c2_longer")
+BC6K_RL = Path("runs/s32/c2_bc6k")
 OUT = Path(__file__).parent / "summary.json"
 BC_C10 = S31 / "eval_bc600_12k.json"
 VALIDATION = {"10 (the checkpoint's, c0)": S31 / "val_bc600_12k",
@@ -38,8 +39,8 @@ bc_tests = {c: S32 / f"eval_bc_c{c}.json" for c in (2, 4) if (S32 / f"eval_bc_c{
 seeds = [s for s in ("22", "32", "42") if (RL / f"eval_s{s}.json").exists()]
 finals = {s: success_rate(RL / f"eval_s{s}.json") for s in seeds}
 summary = {
-    "command": "csweep.sh, bc_test.sh c2 c4, rl_c2.sh 22 | 32 | 42, bc_c2_6k.sh, longer_c2.sh 22 | 32 (this folder), "
-               "then this script",
+    "command": "csweep.sh, bc_test.sh c2 c4, rl_c2.sh 22 | 32 | 42, bc_c2_6k.sh, longer_c2.sh 22 | 32, "
+               "rl_c2_bc6k.sh 22 | 32 (this folder), then this script",
     "commit": subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip(),
     "env_id": "SquareAssembly-v0",
     "bc": "runs/s31/bc600_12k (600 demonstrations, square_cpu with 12,000 steps and the cosine over 12,000)",
@@ -65,9 +66,15 @@ summary = {
     "longer_4.8e4_chunks": {s: {"final_success": success_rate(LONGER / f"eval_s{s}.json"),
                                 "vs_2.4e4": paired(RL / f"eval_s{s}.json", LONGER / f"eval_s{s}.json")}
                             for s in seeds if (LONGER / f"eval_s{s}.json").exists()},
+    "from_the_6000_step_bc_seed_0": {
+        s: {"final_success": success_rate(BC6K_RL / f"eval_s{s}.json"),
+            "vs_bc_at_c_2": paired(S32 / "eval_bc600_6k_s0_c2.json", BC6K_RL / f"eval_s{s}.json"),
+            "vs_pac_act_at_c_8": paired(Path(f"runs/s30/eval_s{s}.json"), BC6K_RL / f"eval_s{s}.json")}
+        for s in ("22", "32", "42") if (BC6K_RL / f"eval_s{s}.json").exists()},
     "wall_seconds": {**walls(S32 / "timings.txt"),
                      **(walls(RL / "timings.txt") if (RL / "timings.txt").exists() else {}),
-                     **(walls(LONGER / "timings.txt") if (LONGER / "timings.txt").exists() else {})},
+                     **(walls(LONGER / "timings.txt") if (LONGER / "timings.txt").exists() else {}),
+                     **{f"bc6k_{k}": v for k, v in walls(BC6K_RL / "timings.txt").items()}},
 }
 OUT.write_text(json.dumps(summary, indent=2) + "\n")
 print(json.dumps(summary, indent=2))
