@@ -20,6 +20,7 @@ import yaml
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
+from pacact_sb3.reproduce.experiments import n_action_steps
 from pacact_sb3.reproduce.trajectory import rollout_success
 
 COLORS = ("tab:gray", "tab:blue", "tab:orange", "tab:green")
@@ -29,9 +30,7 @@ STYLES = ("-", "--", ":", "-.")
 def executed_actions(run_dir: Path) -> int:
     """c of a run: its ChunkStepWrapper's ``n_action_steps`` in the ``config.yml`` that ``pacact train`` saved."""
     wrappers = yaml.safe_load((run_dir / "config.yml").read_text())["hyperparams"]["env_wrapper"]
-    (c,) = [kwargs["n_action_steps"] for wrapper in wrappers for name, kwargs in wrapper.items()
-            if name.endswith("ChunkStepWrapper")]
-    return int(c)
+    return n_action_steps([(name, kwargs or {}) for wrapper in wrappers for name, kwargs in wrapper.items()])
 
 
 def curve(run_dirs: list[str], env_id: str, seed: int, control_steps: bool) -> tuple[list[float], list[float]]:

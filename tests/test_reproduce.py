@@ -145,7 +145,7 @@ def test_paper_budget_is_the_papers_scale():
     assert preset.policy_value("use_vae")  # the paper's CVAE
     assert config.pacact_seeds == config.eval_seeds == (22, 32, 42) and config.eval_episodes == 50
     run = zoo_run(paper, CONTOUR)
-    chunk = n_action_steps(run)
+    chunk = n_action_steps(run.wrapper_specs)
     assert run.n_envs == 16 and run.n_timesteps * chunk == 320_000
     assert run.env_kwargs["cameras"] == ["front", "wrist"] and run.env_kwargs["image_size"] == 512
     assert paper.ablation_timesteps * chunk == 154_000 and paper.final_window == 20 and paper.smoothing == 10

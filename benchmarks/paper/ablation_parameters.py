@@ -30,14 +30,15 @@ def main() -> None:
     budget = get_budget(args.budget)
     run = zoo_run(budget, budget.ablation_task)
     env_kwargs = {**LeRobotACTRunner(args.checkpoint).env_kwargs(), "image_size": run.env_kwargs.get("image_size", 96)}
-    counts = parameter_counts(Path(args.checkpoint), budget.ablation_task, env_kwargs, n_action_steps(run))
+    chunk = n_action_steps(run.wrapper_specs)
+    counts = parameter_counts(Path(args.checkpoint), budget.ablation_task, env_kwargs, chunk)
     for name, c in counts.items():
         print(f"{name:30s} actor {c['actor'] / 1e6:6.2f}M  critic {c['critic'] / 1e6:6.2f}M  "
               f"total {c['actor_critic'] / 1e6:6.2f}M")
     if args.out:
         Path(args.out).parent.mkdir(parents=True, exist_ok=True)
         Path(args.out).write_text(json.dumps({"checkpoint": args.checkpoint, "env_kwargs": env_kwargs,
-                                              "n_action_steps": n_action_steps(run), "parameters": counts,
+                                              "n_action_steps": chunk, "parameters": counts,
                                               **provenance()}, indent=2))
 
 

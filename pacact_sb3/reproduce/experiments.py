@@ -347,12 +347,13 @@ def parameter_counts(checkpoint: Path, env_id: str, env_kwargs: dict, n_action_s
     return counts
 
 
-def n_action_steps(run) -> int:
-    """c of a zoo section: its ChunkStepWrapper's ``n_action_steps`` (the deprecated ``chunk_size`` of an older
-    YAML is read as the wrapper reads it: a DeprecationWarning, then c)."""
+def n_action_steps(wrapper_specs: list[tuple[str, dict]]) -> int:
+    """c of a zoo section (its ``wrapper_specs``, or a saved run's ``env_wrapper`` as ``(name, kwargs)`` pairs): its
+    ChunkStepWrapper's ``n_action_steps`` (the deprecated ``chunk_size`` of an older YAML is read as the wrapper
+    reads it: a DeprecationWarning, then c)."""
     from ..networks import check_n_action_steps, renamed_chunk_size
 
-    kwargs = dict(run.wrapper_specs)["pacact_sb3.ChunkStepWrapper"]
+    kwargs = dict(wrapper_specs)["pacact_sb3.ChunkStepWrapper"]
     return check_n_action_steps(renamed_chunk_size(kwargs.get("n_action_steps"), kwargs.get("chunk_size"),
                                                    "ChunkStepWrapper"))
 
@@ -373,7 +374,7 @@ def ablations(budget: Budget, out: Path, progress: bool = True) -> Path:
     folders = _train_variants(stages, runs, budget, env_id, act, params, budget.ablation_seeds,
                               budget.ablation_timesteps, budget.ablation_validation_freq,
                               budget.ablation_validation_episodes, progress)
-    parameters = parameter_counts(act, env_id, run.env_kwargs, n_action_steps(run))
+    parameters = parameter_counts(act, env_id, run.env_kwargs, n_action_steps(run.wrapper_specs))
     variants = {}
     for name, run_dirs in folders.items():
         histories = {seed: validation_history(d) for seed, d in run_dirs.items()}
