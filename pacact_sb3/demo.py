@@ -23,9 +23,11 @@ from __future__ import annotations
 
 import json
 import multiprocessing
+import os
 import shutil
 import time
 from concurrent.futures import ProcessPoolExecutor
+from contextlib import nullcontext
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -260,16 +262,15 @@ def run_demo(out: str | Path = "runs/demo", config: DemoConfig | None = None, zo
     stage("export", all((out / f"act_pacact_s{seed}").exists() for seed in run_dirs), export)
 
     def evaluate_seeds() -> None:
-        models = [(kind, seed) for kind in ("final", "best") for seed in run_dirs]
+        # each result is written as it arrives, so an interrupted stage resumes with the models still missing
+        models = [(kind, seed) for kind in ("final", "best") for seed in run_dirs
+                  if not (out / f"eval_{kind}_s{seed}.json").exists()]
         jobs = [(str(run_dirs[seed] / f"{kind}_model.zip"), f"PAC-ACT s{seed} {kind}", cfg.env_id,
                  list(cfg.eval_seeds), cfg.eval_episodes, cfg.eval_max_steps) for kind, seed in models]
-        if cfg.parallel:
-            with _pool(min(len(jobs), 3)) as pool:
-                results = list(pool.map(_evaluate_one, jobs))
-        else:
-            results = [_evaluate_one(job) for job in jobs]
-        for (kind, seed), result in zip(models, results, strict=True):
-            (out / f"eval_{kind}_s{seed}.json").write_text(json.dumps(result))
+        with _pool(min(len(jobs), os.cpu_count() or 1)) if cfg.parallel else nullcontext() as pool:
+            results = pool.map(_evaluate_one, jobs) if pool else map(_evaluate_one, jobs)
+            for (kind, seed), result in zip(models, results, strict=True):
+                (out / f"eval_{kind}_s{seed}.json").write_text(json.dumps(result))
 
     stage("evaluate PAC-ACT", all((out / f"eval_{kind}_s{seed}.json").exists()
                                   for kind in ("final", "best") for seed in run_dirs), evaluate_seeds)

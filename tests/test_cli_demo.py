@@ -64,6 +64,14 @@ def test_demo_resumes_by_skipping_finished_stages(demo_run, capsys):
     assert out.count("already done, skipped") == 6
     assert (root / "run" / "eval_bc.json").stat().st_mtime == before
 
+    # An interrupted evaluation stage re-evaluates only the models whose results are missing.
+    kept = (root / "run" / "eval_final_s0.json").stat().st_mtime
+    (root / "run" / "eval_best_s1.json").unlink()
+    run_demo(root / "run", config, zoo_config=zoo, progress=False)
+    assert "[demo] evaluate PAC-ACT ..." in capsys.readouterr().out
+    assert json.loads((root / "run" / "eval_best_s1.json").read_text())["policy"] == "PAC-ACT s1 best"
+    assert (root / "run" / "eval_final_s0.json").stat().st_mtime == kept
+
 
 def test_pretrain_eval_train_subcommands(demo_run, tmp_path):
     root, _, _, zoo = demo_run
