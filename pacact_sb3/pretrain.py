@@ -292,17 +292,16 @@ PRESETS: dict[str, PretrainPreset] = {
     # in 5 of 6 data-scaling cells (results/reproduce/data_scaling/cosine/).
     "cpu_k20": replace(CPU, name="cpu_k20", steps=2_500, save_freq=500).with_policy(chunk_size=20),
     # Square Assembly on 2 CPU cores (robosuite's delta actions at 20 Hz): the cpu preset with K=20 (c0=10 kept) on
-    # 200 demonstrations for 6,000 steps (~17 min on one shared thread). K=100 (5 s of deltas) did not fit: 1000
-    # steps on 50 demonstrations gave 0/50. On 200 demonstrations (30 validation episodes, c0=10): 2,000 steps 10%,
-    # 4,000 16.7%, 6,000 33.3%, 8,000 6.7% (the same run, constant lr: success swings between checkpoints; README,
-    # "Square Assembly"). Record without cameras, with the nut pose (pacact collect --env SquareAssembly-v0 ...
-    # --cameras --environment-state).
-    # The rate decays from 1e-4 to 1e-6 along a cosine over the 6,000 steps (constant before; a longer --steps holds
-    # 1e-6 after 6,000): with the constant rate two runs of the same seed scored 48.7% and 36.7% on the 150 test
-    # episodes (README, "Square Assembly", BC: learning-rate schedule).
-    "square_cpu": replace(CPU, name="square_cpu", steps=6_000, episodes=200, save_freq=2_000,
+    # 600 demonstrations for 12,000 steps (~36 min on one shared thread), the rate decaying from 1e-4 to 1e-6 along a
+    # cosine over the 12,000 steps (a longer --steps holds 1e-6 after them). Measured on the 150 test episodes
+    # (README, "Square Assembly"): 63.3% (77.3% executing 2 actions per chunk, as the zoo section does), against
+    # 43.3% / 56.0% for two 6,000-step runs on the same 600 and 46.7-48.7% for 6,000 steps on 200 (the preset
+    # until session 33). K=100 (5 s of deltas) did not fit: 1000 steps on 50 demonstrations gave 0/50. With a
+    # constant rate two runs of the same seed scored 48.7% and 36.7%. Record without cameras, with the nut and
+    # handle state (pacact collect --env SquareAssembly-v0 ... --cameras --environment-state --handle-state).
+    "square_cpu": replace(CPU, name="square_cpu", steps=12_000, episodes=600, save_freq=2_000,
                           scheduler={"type": "cosine_decay_with_warmup", "num_warmup_steps": 0,
-                                     "num_decay_steps": 6_000, "peak_lr": 1e-4, "decay_lr": 1e-6},
+                                     "num_decay_steps": 12_000, "peak_lr": 1e-4, "decay_lr": 1e-6},
                           ).with_policy(chunk_size=20),
     # Tests: a few steps of a tiny transformer (the ResNet-18 backbone is the smallest ACT accepts).
     "tiny": PretrainPreset(

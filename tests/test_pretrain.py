@@ -232,6 +232,13 @@ def test_cpu_k20_preset_is_the_cpu_preset_with_a_short_chunk():
     assert differs == {"name", "policy", "steps", "save_freq"} and k20.policy == {**cpu.policy, "chunk_size": 20}
 
 
+def test_square_cpu_decays_its_rate_over_its_own_steps():
+    square = get_preset("square_cpu")
+    assert (square.steps, square.episodes, square.policy_value("chunk_size")) == (12_000, 600, 20)
+    assert square.scheduler["type"] == "cosine_decay_with_warmup"
+    assert square.scheduler["num_decay_steps"] == square.steps  # the rate reaches decay_lr at the last step
+
+
 def test_an_unknown_act_override_is_refused_by_name(state_dataset, tmp_path):
     typo = PRESETS["tiny"].with_policy(dim_modle=64)
     for build in (lambda: typo.act_config({}, {}), typo.lerobot_train_flags, lambda: typo.policy_value("dim_model"),
