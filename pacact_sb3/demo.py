@@ -166,7 +166,7 @@ def summarize(env_id: str, bc: dict, finals: dict[int, dict], bests: dict[int, d
 
 
 def _notes(cfg: DemoConfig, summary: dict, demonstrations: int, preset_name: str, steps: int, total: int,
-           zoo_config: Path) -> str:
+           zoo_config: Path, actions_per_chunk: tuple[int, int]) -> str:
     from .evaluation.rollout import default_max_steps
 
     final, best = summary["final_success"], summary["best_validated_success"]
@@ -175,7 +175,9 @@ def _notes(cfg: DemoConfig, summary: dict, demonstrations: int, preset_name: str
         f"{cfg.expert_variability}), ACT pretrained with the `{preset_name}` preset ({steps} steps), PAC-ACT with "
         f"`{Path(zoo_config).name}` ({total} chunk steps per seed, seeds {list(cfg.pacact_seeds)}); every policy "
         f"evaluated on the same {summary['episodes']} deterministic test episodes (reset seeds seed·10⁴ + "
-        f"0..{cfg.eval_episodes - 1} for seeds {list(cfg.eval_seeds)}), limit {default_max_steps(cfg.env_id)} steps.",
+        f"0..{cfg.eval_episodes - 1} for seeds {list(cfg.eval_seeds)}), limit {default_max_steps(cfg.env_id)} steps. "
+        f"Actions executed per chunk (`n_action_steps`): the BC {actions_per_chunk[0]}, as LeRobot runs its "
+        f"checkpoint; PAC-ACT {actions_per_chunk[1]}, the zoo section's c (so in its exported checkpoints).",
         "",
         f"**Final models** (what `pacact train` leaves as `final_model.zip`): test success "
         f"{summary['final_success_mean']:.1%} ± {summary['final_success_std']:.1%} over the training seeds "
@@ -287,7 +289,10 @@ def run_demo(out: str | Path = "runs/demo", config: DemoConfig | None = None, zo
     plot_learning_curves(histories, summary["bc_validation_success"], report_dir / "learning_curve.png",
                          title=f"{cfg.env_id}: validation success of PAC-ACT (cpu preset)")
     results = [EvaluationResult.from_dict(r) for r in (bc, *finals.values())]
-    notes = _notes(cfg, summary, demonstrations, preset.name, cfg.pretrain_steps or preset.steps, total, zoo_config)
+    actions_per_chunk = tuple(json.loads((path / "config.json").read_text())["n_action_steps"]
+                              for path in (act_dir, out / f"act_pacact_s{cfg.pacact_seeds[0]}"))
+    notes = _notes(cfg, summary, demonstrations, preset.name, cfg.pretrain_steps or preset.steps, total, zoo_config,
+                   actions_per_chunk)
     report = write_report(results, report_dir, notes=notes)
     print(markdown_tables(results))
     if results_dir is not None:

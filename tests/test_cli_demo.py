@@ -37,6 +37,7 @@ def test_demo_reports_every_seeds_final_model(demo_run):
     assert "ACT (BC)" in text and "PAC-ACT s0 final" in text and "PAC-ACT s1 final" in text
     assert "Success (4 regions)" in text and "Ratio of episodes with force > 60N" in text
     assert "**Final models**" in text and "best validated checkpoint" in text
+    assert "the BC 5, as LeRobot runs its checkpoint; PAC-ACT 8," in text  # tiny preset's c0, the zoo section's c
     summary = json.loads((report.parent / "summary.json").read_text())
     assert summary["episodes"] == 2 and set(summary["final_success"]) == {"0", "1"}
     for seed in ("0", "1"):
