@@ -6,7 +6,7 @@ episode's grasp, missed grasp (fingers closed on nothing) and success. ``reward-
 reward term summed per episode and its share of the return's variance. ``rl-mechanism LOGS C``: per PAC-ACT run
 of a ``pacact train`` log folder, the episodes it saw (c control steps per chunk) and its critic's explained
 variance, approx KL and stochastic rollout success, from the tensorboard logs (``--until N``: the first N chunk
-steps, to compare runs at one budget)::
+steps, to compare runs at one budget; ``--kl``: also how far the updates move the policy)::
 
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/square_diagnosis.py failures runs/sq3/act200_4000 12
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/square_diagnosis.py timeline runs/sq3h/act200_6000_c8 30
@@ -88,7 +88,7 @@ def timeline(checkpoint: str, n: int) -> None:
     print(f"control steps after a miss that no grasp followed: {wasted}/{total} ({wasted / total:.0%})")
 
 
-def rl_mechanism(logs: str, chunk: int, until: int | None = None) -> None:
+def rl_mechanism(logs: str, chunk: int, until: int | None = None, kl: bool = False) -> None:
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
     for run in sorted(glob.glob(f"{logs}/pac_ppo/*_s*")):
@@ -111,6 +111,11 @@ def rl_mechanism(logs: str, chunk: int, until: int | None = None) -> None:
               f"(mean length {length:.0f} steps), critic explained variance mean "
               f"{scalars['train/explained_variance'].mean():.2f}, approx KL {scalars['train/approx_kl'].mean():.3f}, "
               f"rollout success first / last tenth {success[:tenth].mean():.2f} / {success[-tenth:].mean():.2f}")
+        if kl:  # how far the updates move the policy: the beta1 term's KL to the BC, PPO's approx KL and clipping
+            quarters = np.array_split(scalars["train/kl"], 4)
+            print(f"  KL to the BC per quarter of the updates {' / '.join(f'{q.mean():.3f}' for q in quarters)}, "
+                  f"approx KL max {scalars['train/approx_kl'].max():.3f}, clip fraction mean "
+                  f"{scalars['train/clip_fraction'].mean():.3f}")
 
 
 def main() -> None:
@@ -119,10 +124,12 @@ def main() -> None:
     parser.add_argument("source", help="a LeRobot checkpoint (failures, reward-terms) or a pacact train log folder")
     parser.add_argument("n", type=int, help="validation episodes, or c (control steps per chunk) for rl-mechanism")
     parser.add_argument("--until", type=int, help="rl-mechanism: only the first UNTIL chunk steps of each run")
+    parser.add_argument("--kl", action="store_true", help="rl-mechanism: also the KL to the BC per quarter of the "
+                        "updates, the largest approx KL and the mean clip fraction")
     args = parser.parse_args()
     torch.set_num_threads(1)
     commands = {"failures": failures, "timeline": timeline, "reward-terms": reward_terms, "rl-mechanism": rl_mechanism}
-    commands[args.what](args.source, args.n, *([args.until] if args.what == "rl-mechanism" else []))
+    commands[args.what](args.source, args.n, *([args.until, args.kl] if args.what == "rl-mechanism" else []))
 
 
 if __name__ == "__main__":
