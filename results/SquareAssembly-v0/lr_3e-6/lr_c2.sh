@@ -4,7 +4,7 @@
 # model on the 150 test episodes. Usage: lr_c2.sh SEED. Resumable (checkpoints every 2,000 chunks).
 set -uo pipefail
 cd /work/main; export OMP_NUM_THREADS=1 MKL_NUM_THREADS=1 HF_HUB_OFFLINE=1
-D=runs/s33/lr3e6; mkdir -p $D; S=$1
+D=runs/s33/lr3e6; mkdir -p $D; S=$1  # the run folder (not in the repository)
 RUN=$D/logs/pac_ppo/SquareAssembly-v0_s$S
 if [ ! -e $RUN/final_model.zip ]; then
   t0=$(date +%s)
