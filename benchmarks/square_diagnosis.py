@@ -6,23 +6,30 @@ episode's grasp, missed grasp (fingers closed on nothing) and success. ``reward-
 reward term summed per episode and its share of the return's variance. ``rl-mechanism LOGS C``: per PAC-ACT run
 of a ``pacact train`` log folder, the episodes it saw (c control steps per chunk) and its critic's explained
 variance, approx KL and stochastic rollout success, from the tensorboard logs (``--until N``: the first N chunk
-steps, to compare runs at one budget; ``--kl``: also how far the updates move the policy)::
+steps, to compare runs at one budget; ``--kl``: also how far the updates move the policy). ``stages EVAL...``: where
+each evaluation's failed episodes stopped (the last progress stage they reached), from the JSON a test evaluation
+wrote (``pacact eval``'s ``results.json`` or ``pacact demo``'s ``eval_*.json``), no episode rerun::
 
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/square_diagnosis.py failures runs/sq3/act200_4000 12
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/square_diagnosis.py timeline runs/sq3h/act200_6000_c8 30
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/square_diagnosis.py reward-terms runs/sq3/act200_6000_c8 16
     .venv/bin/python benchmarks/square_diagnosis.py rl-mechanism runs/exp/Square/logs 8
+    .venv/bin/python benchmarks/square_diagnosis.py stages runs/demo_square_c2/eval_bc.json \
+        runs/demo_square_c2/eval_final_s*.json
 """
 
 from __future__ import annotations
 
 import argparse
+import collections
 import glob
+import json
 
 import gymnasium as gym
 import numpy as np
 import pacact_envs  # noqa: F401  (registers the env ids)
 import torch
+from pacact_envs.square_assembly.env import STAGE_NAMES
 
 from pacact_sb3.evaluation.rollout import episode_seeds
 from pacact_sb3.evaluation.runners import LeRobotACTRunner
@@ -118,18 +125,39 @@ def rl_mechanism(logs: str, chunk: int, until: int | None = None, kl: bool = Fal
                   f"{scalars['train/clip_fraction'].mean():.3f}")
 
 
+def stages(paths: list[str]) -> None:
+    """Per evaluation: successes, and its failures by the last progress stage reached (``regions``: how many of
+    grasped, lifted, aligned, inserted an episode reached)."""
+    names = ("none", *STAGE_NAMES[:-1])
+    print(f"{'evaluation':<48} {'success':>8}  failures by the last stage reached: " + " / ".join(names))
+    for path in paths:
+        data = json.load(open(path))
+        for policy, result in ([(data["policy"], data)] if "policy" in data else data.items()):
+            episodes = result["episodes"] if isinstance(result["episodes"], list) else result["per_episode"]
+            failed = collections.Counter(e["regions"] for e in episodes if not e["success"])
+            n_success = sum(e["success"] for e in episodes)
+            print(f"{policy[:48]:<48} {n_success:>4}/{len(episodes):<3}  "
+                  + " / ".join(f"{failed.get(i, 0):>2}" for i in range(len(names))))
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("what", choices=("failures", "timeline", "reward-terms", "rl-mechanism"))
-    parser.add_argument("source", help="a LeRobot checkpoint (failures, reward-terms) or a pacact train log folder")
-    parser.add_argument("n", type=int, help="validation episodes, or c (control steps per chunk) for rl-mechanism")
+    parser.add_argument("what", choices=("failures", "timeline", "reward-terms", "rl-mechanism", "stages"))
+    parser.add_argument("source", nargs="+", help="a LeRobot checkpoint (failures, timeline, reward-terms) or a pacact "
+                        "train log folder (rl-mechanism), then N: validation episodes, or c (control steps per chunk) "
+                        "for rl-mechanism; for stages, evaluation JSON files")
     parser.add_argument("--until", type=int, help="rl-mechanism: only the first UNTIL chunk steps of each run")
     parser.add_argument("--kl", action="store_true", help="rl-mechanism: also the KL to the BC per quarter of the "
                         "updates, the largest approx KL and the mean clip fraction")
     args = parser.parse_args()
+    if args.what == "stages":
+        return stages(args.source)
+    if len(args.source) != 2 or not args.source[1].isdigit():
+        parser.error(f"{args.what} takes a source and N, got {args.source}")
+    source, n = args.source[0], int(args.source[1])
     torch.set_num_threads(1)
     commands = {"failures": failures, "timeline": timeline, "reward-terms": reward_terms, "rl-mechanism": rl_mechanism}
-    commands[args.what](args.source, args.n, *([args.until, args.kl] if args.what == "rl-mechanism" else []))
+    commands[args.what](source, n, *([args.until, args.kl] if args.what == "rl-mechanism" else []))
 
 
 if __name__ == "__main__":

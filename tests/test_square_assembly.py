@@ -364,3 +364,25 @@ def test_tiny_learn(tmp_path):
     result = evaluate(SB3Runner(model), ENV_ID, seeds=[0], episodes=1, progress=False)
     assert result.max_steps == 500 and result.episodes[0].steps <= 500  # Square's horizon, not Metal Touch's 600
     venv.close()
+
+
+def test_square_diagnosis_stages_counts_failures_by_the_last_stage_reached(tmp_path, capsys):
+    """benchmarks/square_diagnosis.py stages: both evaluation formats (a demo eval_*.json, pacact eval's
+    results.json), failures binned by the stages they reached, successes apart."""
+    import importlib.util
+    import json
+    import sys
+    from pathlib import Path
+
+    path = Path(__file__).parents[1] / "benchmarks" / "square_diagnosis.py"
+    spec = importlib.util.spec_from_file_location("square_diagnosis", path)
+    diagnosis = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(diagnosis)
+    episodes = [{"success": s, "regions": r} for s, r in [(True, 4), (False, 2), (False, 2), (False, 0), (False, 3)]]
+    (tmp_path / "demo.json").write_text(json.dumps({"policy": "BC", "episodes": episodes}))
+    (tmp_path / "results.json").write_text(json.dumps({"DP": {"episodes": 5, "per_episode": episodes[:2]}}))
+    sys.argv = ["square_diagnosis.py", "stages", str(tmp_path / "demo.json"), str(tmp_path / "results.json")]
+    diagnosis.main()
+    rows = {line.split()[0]: line.split()[1:] for line in capsys.readouterr().out.splitlines()[1:]}
+    assert rows["BC"] == ["1/5", "1", "/", "0", "/", "2", "/", "1"]
+    assert rows["DP"] == ["1/2", "0", "/", "0", "/", "1", "/", "0"]
