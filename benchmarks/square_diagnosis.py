@@ -2,17 +2,19 @@
 
 ``failures CKPT N``: how a LeRobot checkpoint's first N validation episodes end (progress stage, closest and final
 end-effector-to-handle distance, how far the nut moved, whether it is held). ``timeline CKPT N``: the step of each
-episode's grasp, missed grasp (fingers closed on nothing) and success. ``reward-terms CKPT N``: each shaped
-reward term summed per episode and its share of the return's variance. ``rl-mechanism LOGS C``: per PAC-ACT run
-of a ``pacact train`` log folder, the episodes it saw (c control steps per chunk) and its critic's explained
-variance, approx KL and stochastic rollout success, from the tensorboard logs (``--until N``: the first N chunk
-steps, to compare runs at one budget; ``--kl``: also how far the updates move the policy). ``stages EVAL...``: where
-each evaluation's failed episodes stopped (the last progress stage they reached), from the JSON a test evaluation
-wrote (``pacact eval``'s ``results.json`` or ``pacact demo``'s ``eval_*.json``), no episode rerun::
+episode's grasp, missed grasp (fingers closed on nothing) and success. ``releases CKPT N``: where the failed
+episodes that lifted the nut let go of it (distance and yaw to the peg, height, fingers, force). ``reward-terms CKPT
+N``: each shaped reward term summed per episode and its share of the return's variance. ``rl-mechanism LOGS C``: per
+PAC-ACT run of a ``pacact train`` log folder, the episodes it saw (c control steps per chunk) and its critic's
+explained variance, approx KL and stochastic rollout success, from the tensorboard logs (``--until N``: the first N
+chunk steps, to compare runs at one budget; ``--kl``: also how far the updates move the policy). ``stages EVAL...``:
+where each evaluation's failed episodes stopped (the last progress stage they reached), from the JSON a test
+evaluation wrote (``pacact eval``'s ``results.json`` or ``pacact demo``'s ``eval_*.json``), no episode rerun::
 
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/square_diagnosis.py failures runs/sq3/act200_4000 12
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/square_diagnosis.py timeline runs/sq3h/act200_6000_c8 30
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/square_diagnosis.py reward-terms runs/sq3/act200_6000_c8 16
+    OMP_NUM_THREADS=1 .venv/bin/python benchmarks/square_diagnosis.py releases runs/demo_square_c2/act_pacact_s22 60
     .venv/bin/python benchmarks/square_diagnosis.py rl-mechanism runs/exp/Square/logs 8
     .venv/bin/python benchmarks/square_diagnosis.py stages runs/demo_square_c2/eval_bc.json \
         runs/demo_square_c2/eval_final_s*.json
@@ -39,9 +41,10 @@ ENV_ID = "SquareAssembly-v0"
 MISS_OPENING = 0.01  # m between the fingers: closed on nothing (the handle holds them ~0.02 apart)
 
 
-def episodes(checkpoint: str, n: int, **env_kwargs):
+def episodes(checkpoint: str, n: int, track: bool = False, **env_kwargs):
     """Yield ``(env, [(info, handle distance)] per step, the nut's start position)`` after each of the
-    checkpoint's first ``n`` validation episodes (deterministic)."""
+    checkpoint's first ``n`` validation episodes (deterministic); ``track``: each info also holds whether the nut is
+    grasped, its distance to the peg axis, its yaw error (degrees) and its height above its resting height."""
     runner = LeRobotACTRunner(checkpoint)
     env = gym.make(ENV_ID, **{**runner.env_kwargs(), **env_kwargs})
     for seed in episode_seeds([VALIDATION_SEED], n):
@@ -51,6 +54,11 @@ def episodes(checkpoint: str, n: int, **env_kwargs):
         for _ in range(env.unwrapped.spec.max_episode_steps or 500):
             obs, _, terminated, truncated, info = env.step(runner.act(obs)[0])
             info = {**info, "gripper_opening": env.unwrapped.gripper_opening}
+            if track:
+                nut = env.unwrapped.nut_position
+                info.update(grasping=env.unwrapped.is_grasping(), nut_height=float(nut[2] - env.unwrapped.nut_rest_z),
+                            peg_xy=float(np.linalg.norm(nut[:2] - env.unwrapped.peg_position[:2])),
+                            yaw_error=float(np.degrees(env.unwrapped.nut_yaw_error())))
             infos.append((info, float(np.linalg.norm(env.unwrapped.handle_position - env.unwrapped.eef_position))))
             if terminated or truncated:
                 break
@@ -64,6 +72,23 @@ def failures(checkpoint: str, n: int) -> None:
               f"stage {max(info['n_regions_touched'] for info, _ in infos)}, handle distance min "
               f"{min(distances):.3f} / final {distances[-1]:.3f} m, nut moved "
               f"{np.linalg.norm(env.nut_position[:2] - start[:2]):.3f} m, grasping {env.is_grasping()}")
+
+
+def releases(checkpoint: str, n: int) -> None:
+    """Where each failed episode that lifted the nut let go of it: the step of its last grasp, the nut's distance
+    to the peg axis and yaw error (modulo 90 degrees) then, its height above the table, how far the fingers had
+    opened two steps later, and the largest force of the 10 steps before."""
+    for i, (_, infos, _) in enumerate(episodes(checkpoint, n, track=True)):
+        stage = max(info["n_regions_touched"] for info, _ in infos)
+        if infos[-1][0]["is_success"] or stage < 2:
+            continue
+        last = max(t for t, (info, _) in enumerate(infos) if info["grasping"])
+        at, later = infos[last][0], infos[min(last + 2, len(infos) - 1)][0]
+        force = max(info["f_total"] for info, _ in infos[max(0, last - 10):last + 1])
+        print(f"episode {i}: stage {stage}, last grasp at step {last} of {len(infos)}, nut to peg axis "
+              f"{at['peg_xy']:.3f} m, yaw error {at['yaw_error']:+.0f} deg, height {at['nut_height']:.3f} m, "
+              f"fingers then / 2 steps later {at['gripper_opening']:.3f} / {later['gripper_opening']:.3f} m, "
+              f"max force before {force:.0f} N")
 
 
 def reward_terms(checkpoint: str, n: int) -> None:
@@ -142,7 +167,7 @@ def stages(paths: list[str]) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("what", choices=("failures", "timeline", "reward-terms", "rl-mechanism", "stages"))
+    parser.add_argument("what", choices=("failures", "timeline", "releases", "reward-terms", "rl-mechanism", "stages"))
     parser.add_argument("source", nargs="+", help="a LeRobot checkpoint (failures, timeline, reward-terms) or a pacact "
                         "train log folder (rl-mechanism), then N: validation episodes, or c (control steps per chunk) "
                         "for rl-mechanism; for stages, evaluation JSON files")
@@ -156,7 +181,8 @@ def main() -> None:
         parser.error(f"{args.what} takes a source and N, got {args.source}")
     source, n = args.source[0], int(args.source[1])
     torch.set_num_threads(1)
-    commands = {"failures": failures, "timeline": timeline, "reward-terms": reward_terms, "rl-mechanism": rl_mechanism}
+    commands = {"failures": failures, "timeline": timeline, "releases": releases, "reward-terms": reward_terms,
+                "rl-mechanism": rl_mechanism}
     commands[args.what](source, n, *([args.until, args.kl] if args.what == "rl-mechanism" else []))
 
 
