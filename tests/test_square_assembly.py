@@ -174,6 +174,25 @@ def test_shaped_reward_pays_each_stage_once(state_env):
         assert info["reward_terms"]["p_soft_force"] == (-config.soft_force_coef if info["f_total"] > 30 else 0.0)
 
 
+def test_alignment_potential_telescopes_over_an_expert_episode():
+    """align_coef: the alignment term's sum over an episode is align_coef * (phi at the end - phi at the start),
+    and the expert, who inserts the nut, ends near phi's maximum 0."""
+    from pacact_envs.square_assembly import SquareRewardConfig
+
+    env = SquareAssemblyEnv(cameras=(), reward_mode="shaped", reward_config=SquareRewardConfig(align_coef=2.0))
+    try:
+        env.reset(seed=3)
+        start = env.alignment_potential()
+        shaped = _expert_episode(env, seed=3)
+        end = env.alignment_potential()
+    finally:
+        env.close()
+    assert shaped[-1][1]["is_success"] and -2.0 <= start < -0.5 and end > -0.2
+    paid = sum(info["reward_terms"]["alignment"] for _, info in shaped)
+    assert paid == pytest.approx(2.0 * (end - start))
+    assert SquareRewardConfig().terms(np.zeros(4, bool), False, 0.0, alignment_gain=0.3)["alignment"] == 0.0
+
+
 def test_shaped_reward_config():
     from pacact_envs.square_assembly import SquareRewardConfig
 

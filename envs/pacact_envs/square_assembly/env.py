@@ -56,6 +56,7 @@ STAGE_NAMES = ("grasped", "lifted", "aligned", "inserted")
 LIFT_HEIGHT = 0.05  # m: "lifted" = grasped and the nut centre this far above its resting height on the table
 ALIGN_XY = 0.02  # m: "aligned" = lifted nut centre within this distance of the peg axis ...
 ALIGN_YAW = np.deg2rad(15.0)  # ... and its yaw within this of the peg's (modulo 90 degrees)
+ALIGNMENT_RANGE_XY = 3 * ALIGN_XY  # m: the alignment potential's distance term saturates beyond this
 NUT_HALF_THICKNESS = 0.01  # m: the nut's frame is 2 cm thick
 # robosuite's import-time chatter that says nothing about this env (no private macros file, no robosuite_models,
 # no mink whole-body IK for GR1, which controller file it loaded).
@@ -83,6 +84,12 @@ class SquareRewardConfig:
             - soft_force_coef                     if f_total > soft_force_limit  (the tables' "> 30 N" readings)
             - force_coef                          if f_total > force_limit       (the tables' "> 60 N" readings)
             - time_coef
+            + align_coef * (phi(s_t) - phi(s_t-1)),  phi = -(min(d_xy / 0.06 m, 1) + |yaw error| / 45 deg)
+
+    ``phi`` is the nut's pose at the peg: d_xy its centre's distance to the peg axis, the yaw error modulo 90
+    degrees. Its differences telescope over an episode (the sum is phi at the end minus phi at the start,
+    whatever the path), so the term pays for centring the nut over the peg, and takes it back if the nut moves
+    away, without a bonus for hovering; default 0 (off).
 
     Stages never go back within an episode (``info["stages_reached"]``), so each bonus is paid at most once:
     hovering, re-grasping or wiggling at the peg earns nothing after the first time. The force penalties are
@@ -97,6 +104,7 @@ class SquareRewardConfig:
     force_limit: float = SAFETY_FORCE  # N (Metal Touch's 60 N threshold; the paper gives none for Square)
     force_coef: float = 0.1  # per step above force_limit (on top of the soft penalty)
     time_coef: float = 0.0  # per control step
+    align_coef: float = 0.0  # scale of the alignment potential's differences (0: off)
 
     def __post_init__(self) -> None:
         bonus = tuple(float(b) for b in self.stage_bonus)
@@ -121,14 +129,16 @@ class SquareRewardConfig:
             raise ValueError(f"unknown reward_config field(s) {sorted(unknown)}; known: {known}")
         return cls(**config)
 
-    def terms(self, new_stages: np.ndarray, success: bool, f_total: float) -> dict[str, float]:
-        """The reward's terms for one step (their sum is the reward)."""
+    def terms(self, new_stages: np.ndarray, success: bool, f_total: float, alignment_gain: float = 0.0
+              ) -> dict[str, float]:
+        """The reward's terms for one step (their sum is the reward); ``alignment_gain``: phi(s_t) - phi(s_t-1)."""
         return {
             "stage_bonus": float(np.dot(self.stage_bonus, new_stages)),
             "success": self.success_bonus if success else 0.0,
             "p_soft_force": -self.soft_force_coef if f_total > self.soft_force_limit else 0.0,
             "p_force": -self.force_coef if f_total > self.force_limit else 0.0,
             "p_time": -self.time_coef,
+            "alignment": self.align_coef * alignment_gain,
         }
 
 
@@ -307,6 +317,7 @@ class SquareAssemblyEnv(gym.Env):
         self._rs_obs = self._env.reset()
         self.stages[:] = False
         self._steps = 0
+        self._alignment = self.alignment_potential()
         # No step has run: the sensor holds no meaningful load yet (mj_forward after the reset sees the arm
         # unsupported by its controller), so the reset reading is zero, as in Metal Touch.
         return self._observation(render=True), self._info(unstable=False, invalid=False, force_torque=np.zeros(6))
@@ -328,7 +339,9 @@ class SquareAssemblyEnv(gym.Env):
         success = self._update_stages()
         info = self._info(unstable=unstable, invalid=False)
         if self.reward_mode == "shaped":
-            terms = self.reward_config.terms(self.stages & ~before, success, info["f_total"])
+            alignment, self._alignment = self._alignment, self.alignment_potential()
+            terms = self.reward_config.terms(self.stages & ~before, success, info["f_total"],
+                                             self._alignment - alignment)
             info["reward_terms"] = terms
             reward = sum(terms.values())
         obs = self._observation(render=self.render_observations)
@@ -394,6 +407,11 @@ class SquareAssemblyEnv(gym.Env):
     def nut_yaw_error(self) -> float:
         """Nut yaw relative to the square peg, modulo 90 degrees, in [-pi/4, pi/4) (rad)."""
         return wrap(yaw_of(self.nut_rotation), np.pi / 2)
+
+    def alignment_potential(self) -> float:
+        """phi of :class:`SquareRewardConfig`: minus the nut's normalised offset from the peg, in [-2, 0]."""
+        xy_error = float(np.linalg.norm(self.nut_position[:2] - self.peg_position[:2]))
+        return -(min(xy_error / ALIGNMENT_RANGE_XY, 1.0) + abs(self.nut_yaw_error()) / (np.pi / 4))
 
     # --------------------------------------------------------------------------------------- internals
     def _read_force_torque(self) -> np.ndarray:
