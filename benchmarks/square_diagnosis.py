@@ -55,10 +55,10 @@ def episodes(checkpoint: str, n: int, track: bool = False, **env_kwargs):
             obs, _, terminated, truncated, info = env.step(runner.act(obs)[0])
             info = {**info, "gripper_opening": env.unwrapped.gripper_opening}
             if track:
-                nut = env.unwrapped.nut_position
-                info.update(grasping=env.unwrapped.is_grasping(), nut_height=float(nut[2] - env.unwrapped.nut_rest_z),
-                            peg_xy=float(np.linalg.norm(nut[:2] - env.unwrapped.peg_position[:2])),
-                            yaw_error=float(np.degrees(env.unwrapped.nut_yaw_error())))
+                square = env.unwrapped
+                info.update(grasping=square.is_grasping(), peg_xy=square.nut_peg_distance(),
+                            nut_height=float(square.nut_position[2] - square.nut_rest_z),
+                            yaw_error=float(np.degrees(square.nut_yaw_error())))
             infos.append((info, float(np.linalg.norm(env.unwrapped.handle_position - env.unwrapped.eef_position))))
             if terminated or truncated:
                 break
@@ -158,10 +158,10 @@ def stages(paths: list[str]) -> None:
     for path in paths:
         data = json.load(open(path))
         for policy, result in ([(data["policy"], data)] if "policy" in data else data.items()):
-            episodes = result["episodes"] if isinstance(result["episodes"], list) else result["per_episode"]
-            failed = collections.Counter(e["regions"] for e in episodes if not e["success"])
-            n_success = sum(e["success"] for e in episodes)
-            print(f"{policy[:48]:<48} {n_success:>4}/{len(episodes):<3}  "
+            outcomes = result["episodes"] if isinstance(result["episodes"], list) else result["per_episode"]
+            failed = collections.Counter(e["regions"] for e in outcomes if not e["success"])
+            n_success = sum(e["success"] for e in outcomes)
+            print(f"{policy[:48]:<48} {n_success:>4}/{len(outcomes):<3}  "
                   + " / ".join(f"{failed.get(i, 0):>2}" for i in range(len(names))))
 
 

@@ -408,10 +408,13 @@ class SquareAssemblyEnv(gym.Env):
         """Nut yaw relative to the square peg, modulo 90 degrees, in [-pi/4, pi/4) (rad)."""
         return wrap(yaw_of(self.nut_rotation), np.pi / 2)
 
+    def nut_peg_distance(self) -> float:
+        """Horizontal distance from the nut's centre to the square peg's axis (m)."""
+        return float(np.linalg.norm(self.nut_position[:2] - self.peg_position[:2]))
+
     def alignment_potential(self) -> float:
         """phi of :class:`SquareRewardConfig`: minus the nut's normalised offset from the peg, in [-2, 0]."""
-        xy_error = float(np.linalg.norm(self.nut_position[:2] - self.peg_position[:2]))
-        return -(min(xy_error / ALIGNMENT_RANGE_XY, 1.0) + abs(self.nut_yaw_error()) / (np.pi / 4))
+        return -(min(self.nut_peg_distance() / ALIGNMENT_RANGE_XY, 1.0) + abs(self.nut_yaw_error()) / (np.pi / 4))
 
     # --------------------------------------------------------------------------------------- internals
     def _read_force_torque(self) -> np.ndarray:
@@ -436,8 +439,7 @@ class SquareAssemblyEnv(gym.Env):
         elif not self.stages[1]:
             self.stages[1] = nut[2] > self.nut_rest_z + LIFT_HEIGHT and self.is_grasping()
         elif not self.stages[2]:
-            xy_error = float(np.linalg.norm(nut[:2] - self.peg_position[:2]))
-            self.stages[2] = xy_error < ALIGN_XY and abs(self.nut_yaw_error()) < ALIGN_YAW
+            self.stages[2] = self.nut_peg_distance() < ALIGN_XY and abs(self.nut_yaw_error()) < ALIGN_YAW
         return False
 
     def _observation(self, render: bool) -> dict[str, np.ndarray]:
