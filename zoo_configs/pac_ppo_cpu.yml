@@ -64,10 +64,10 @@ MetalTouch-Cross-v0:
 SquareAssembly-v0:
   n_envs: 4                       # paper 16: 2 cores; 16 here measured no better at the same chunks (56.3% vs 58.0%,
                                   # results/SquareAssembly-v0/n_envs_16/) and no faster per chunk
-  n_timesteps: !!float 2.4e4      # 2.4e4 chunks x 2 = 4.8e4 control steps (paper budget ~3.2e5), ~270 episodes:
-                                  # ~1,000 s per seed, two at once on 2 cores (at c = 8, 1.9e5 steps took ~50 min)
+  n_timesteps: !!float 2.4e4      # 2.4e4 chunks x 4 = 9.6e4 control steps (paper budget ~3.2e5), ~510 episodes:
+                                  # ~2,100 s per seed without validation, ~2,700 s with 5, two at once on 2 cores
   policy: 'ACTPolicy'
-  n_steps: 64                     # 64 chunks = 128 control steps per env per rollout (SB3 bootstraps the rest)
+  n_steps: 64                     # 64 chunks = 256 control steps per env per rollout (SB3 bootstraps the rest)
   batch_size: 32                  # paper
   n_epochs: 4                     # paper 8: the update dominates on CPU
   gamma: 0.99                     # paper
@@ -81,11 +81,12 @@ SquareAssembly-v0:
   beta2: 2.0                      # paper
   env_wrapper:
     - pacact_sb3.ChunkStepWrapper:
-        n_action_steps: 2         # paper 8. The BC replanning every 2 steps instead of its c0 = 10 scores 77.3% vs
-                                  # 63.3% on the 150 test episodes (600-demonstration, 12,000-step BC; 59.3% vs
-                                  # 43.3% for a 6,000-step one), and PAC-ACT from it 79.8% at c = 2 vs 65.6% at
-                                  # c = 8 (3 seeds; results/SquareAssembly-v0/chunk_length/). Runs before session
-                                  # 32 (Square5, ...) used 8
+        n_action_steps: 4         # paper 8. The BC replanning every 4 steps instead of its c0 = 10 scores 76.0% vs
+                                  # 60.0% on the 150 test episodes (600 demonstrations, 12,000 steps), and PAC-ACT
+                                  # from it 82.4% +- 1.1%, every seed above that BC at c = 4 (p 0.012-0.077;
+                                  # results/SquareAssembly-v0/, the demo of session 35). At c = 2: 80.0% +- 0.9%,
+                                  # no seed significantly above its BC at c = 2 (its demo_c2/); at c = 8: 65.6%
+                                  # (chunk_length/). Runs before session 32 (Square5, ...) used 8, sessions 32-34 2
   env_kwargs:
     cameras: []                   # state-only variant: eef pose + gripper, the nut's pose
     environment_state: true

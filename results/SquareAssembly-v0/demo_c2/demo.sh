@@ -6,6 +6,8 @@
 # the PAC-ACT seeds two at a time with validation, as `pacact demo` trains them; then `pacact demo`, which skips
 # what exists and runs export, test evaluation and report. Lane $1: a (22 then 42) | b (32) | demo (waits for the
 # three seeds). Resumable: rerun the same lanes (seeds 22 and 32 were resumed, from 10,000 and 2,000 chunks).
+# Since session 36 the zoo section executes c = 4: to rerun this at c = 2, add to pacact train
+#   -params "env_wrapper:[{'pacact_sb3.ChunkStepWrapper': {'n_action_steps': 2}}]"
 set -uo pipefail
 cd /work/main; export OMP_NUM_THREADS=1 MKL_NUM_THREADS=1 HF_HUB_OFFLINE=1
 D=runs/demo_square_c2; mkdir -p $D
