@@ -65,7 +65,9 @@ SquareAssembly-v0:
   n_envs: 4                       # paper 16: 2 cores; 16 here measured no better at the same chunks (56.3% vs 58.0%,
                                   # results/SquareAssembly-v0/n_envs_16/) and no faster per chunk
   n_timesteps: !!float 2.4e4      # 2.4e4 chunks x 4 = 9.6e4 control steps (paper budget ~3.2e5), ~510 episodes:
-                                  # ~2,100 s per seed without validation, ~2,700 s with 5, two at once on 2 cores
+                                  # ~1,650 s per seed without validation, ~2,700 s with 5, two at once on 2 cores
+                                  # 4.8e4: 83.0% on seeds 22/32 vs 81.0% at their 2.4e4 checkpoints, no
+                                  # measurable gain (results/SquareAssembly-v0/c4_4.8e4/)
   policy: 'ACTPolicy'
   n_steps: 64                     # 64 chunks = 256 control steps per env per rollout (SB3 bootstraps the rest)
   batch_size: 32                  # paper
