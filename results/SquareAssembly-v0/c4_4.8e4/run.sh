@@ -61,7 +61,7 @@ lane() {  # seed
 }
 case $1 in
   a) prep; lane 22 ;;
-  b) until [ -e $D/act/model.safetensors ] || [ -e $D/act/pretrained_model/model.safetensors ]; do sleep 30; done
+  b) until [ -e $D/act/model.safetensors ]; do sleep 30; done
      lane 32 ;;
 esac
 echo DONE $1
