@@ -9,7 +9,8 @@ Beside the deterministic row, each sampled row also counts, on the same reset se
 wins (success where the mean fails: the outcomes PPO can learn from) and loses (failure where the mean succeeds).
 With ``--samples K`` every reset seed is rolled K times per sampled row: the row then also says on how many of the
 mean's failures any of the K samples succeeds (the start states that exploration can rescue at all) and the
-success rate of the samples there and on the mean's successes. ``--dim-log-std D=V`` sets log σ of one action
+success rate of the samples there and on the mean's successes; ``--only-mean-failures`` samples only the reset seeds
+the mean fails (what exploration finds where the policy fails). ``--dim-log-std D=V`` sets log σ of one action
 dimension D (every step of the chunk) to V, e.g. only the gripper's.
 
 Example (README, "Why post-training did not converge")::
@@ -85,6 +86,12 @@ def rollout(policy: ACTActorCriticPolicy, env: ChunkStepWrapper, seed: int, dete
             "steps": len(forces)}
 
 
+def mean_failures(seeds: list[int], mean_episodes: list[dict]) -> tuple[list[int], list[dict]]:
+    """The reset seeds whose deterministic rollout failed, with those rollouts (``--only-mean-failures``)."""
+    failed = [i for i, episode in enumerate(mean_episodes) if not episode["success"]]
+    return [seeds[i] for i in failed], [mean_episodes[i] for i in failed]
+
+
 def summarise(label: str, episodes: list[dict], deterministic: list[dict] | None = None, samples: int = 1) -> dict:
     """One row; ``episodes`` holds ``samples`` consecutive rollouts per reset seed, in the seeds' order."""
     returns = np.array([e["return"] for e in episodes])
@@ -143,8 +150,13 @@ def main() -> None:
     parser.add_argument("--dim-log-std", type=dim_override, nargs="+", default=[], metavar="DIM=LOG_STD",
                         help="log σ of one action dimension in every chunk step, over --log-std (e.g. 6=-0.5)")
     parser.add_argument("--no-deterministic", action="store_true", help="skip the deterministic row (and wins/losses)")
+    parser.add_argument("--only-mean-failures", action="store_true",
+                        help="sample only the reset seeds whose deterministic rollout fails: what exploration finds "
+                             "on the states the mean cannot solve")
     parser.add_argument("--json", help="also write the rows here")
     args = parser.parse_args()
+    if args.only_mean_failures and args.no_deterministic:
+        parser.error("--only-mean-failures needs the deterministic rollouts: drop --no-deterministic")
     torch.set_num_threads(1)
 
     features = load_act_checkpoint(args.checkpoint)[0].config.input_features
@@ -162,6 +174,9 @@ def main() -> None:
         policy = make_policy(args.checkpoint, env, -5.5, "env")
         mean_episodes = [rollout(policy, env, s, True) for s in seeds]
         rows.append(summarise("deterministic", mean_episodes))
+        if args.only_mean_failures:
+            seeds, mean_episodes = mean_failures(seeds, mean_episodes)
+            print(f"sampling only the mean's {len(seeds)} failures (reset seeds {list(seeds)})", flush=True)
     overrides = dict(args.dim_log_std)
     suffix = "".join(f", d{dim} {value:+.1f}" for dim, value in overrides.items())
     for space in args.spaces:
@@ -174,7 +189,8 @@ def main() -> None:
         with open(args.json, "w") as f:
             json.dump({"env": args.env, "episodes": args.episodes, "n_action_steps": args.n_action_steps,
                        "noise_correlation": args.noise_correlation, "samples": args.samples,
-                       "dim_log_std": overrides,
+                       "dim_log_std": overrides, "only_mean_failures": args.only_mean_failures,
+                       "sampled_seeds": list(seeds),
                        "action_std": scale.tolist(), "rows": rows}, f, indent=2)
 
 

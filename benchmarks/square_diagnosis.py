@@ -2,19 +2,22 @@
 
 ``failures CKPT N``: how a LeRobot checkpoint's first N validation episodes end (progress stage, closest and final
 end-effector-to-handle distance, how far the nut moved, whether it is held). ``timeline CKPT N``: the step of each
-episode's grasp, missed grasp (fingers closed on nothing) and success. ``releases CKPT N``: where the failed
-episodes that lifted the nut let go of it (distance and yaw to the peg, height, fingers, force). ``reward-terms CKPT
-N``: each shaped reward term summed per episode and its share of the return's variance. ``rl-mechanism LOGS C``: per
-PAC-ACT run of a ``pacact train`` log folder, the episodes it saw (c control steps per chunk) and its critic's
-explained variance, approx KL and stochastic rollout success, from the tensorboard logs (``--until N``: the first N
-chunk steps, to compare runs at one budget; ``--kl``: also how far the updates move the policy). ``stages EVAL...``:
-where each evaluation's failed episodes stopped (the last progress stage they reached), from the JSON a test
-evaluation wrote (``pacact eval``'s ``results.json`` or ``pacact demo``'s ``eval_*.json``), no episode rerun::
+episode's grasp, missed grasp (fingers closed on nothing) and success. ``trace CKPT N``: each failed episode every
+50 steps (stage, grasp, fingers, handle distance, the nut's height, peg offset and yaw, force). ``releases CKPT N``:
+where the failed episodes that lifted the nut let go of it (distance and yaw to the peg, height, fingers, force).
+``reward-terms CKPT N``: each shaped reward term summed per episode and its share of the return's variance.
+``rl-mechanism LOGS C``: per PAC-ACT run of a ``pacact train`` log folder, the episodes it saw (c control steps per
+chunk) and its critic's explained variance, approx KL and stochastic rollout success, from the tensorboard logs
+(``--until N``: the first N chunk steps, to compare runs at one budget; ``--kl``: also how far the updates move the
+policy). ``stages EVAL...``: where each evaluation's failed episodes stopped (the last progress stage they reached),
+from the JSON a test evaluation wrote (``pacact eval``'s ``results.json`` or ``pacact demo``'s ``eval_*.json``), no
+episode rerun::
 
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/square_diagnosis.py failures runs/sq3/act200_4000 12
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/square_diagnosis.py timeline runs/sq3h/act200_6000_c8 30
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/square_diagnosis.py reward-terms runs/sq3/act200_6000_c8 16
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/square_diagnosis.py releases runs/demo_square_c2/act_pacact_s22 60
+    OMP_NUM_THREADS=1 .venv/bin/python benchmarks/square_diagnosis.py trace runs/c4_48k/act_pacact_s22 60
     .venv/bin/python benchmarks/square_diagnosis.py rl-mechanism runs/exp/Square/logs 8
     .venv/bin/python benchmarks/square_diagnosis.py stages runs/demo_square_c2/eval_bc.json \
         runs/demo_square_c2/eval_final_s*.json
@@ -120,6 +123,21 @@ def timeline(checkpoint: str, n: int) -> None:
     print(f"control steps after a miss that no grasp followed: {wasted}/{total} ({wasted / total:.0%})")
 
 
+def trace(checkpoint: str, n: int, every: int = 50) -> None:
+    """Each failed validation episode every ``every`` steps: stage, grasp, finger opening, end-effector-to-handle
+    distance, the nut's height, its distance to the peg axis and yaw error, the contact force."""
+    for i, (_, infos, _) in enumerate(episodes(checkpoint, n, track=True)):
+        if infos[-1][0]["is_success"]:
+            continue
+        grasp = next((t for t, (info, _) in enumerate(infos) if info["n_regions_touched"] >= 1), None)
+        print(f"episode {i}: stage {infos[-1][0]['n_regions_touched']}, first grasp at {grasp}, steps {len(infos)}")
+        for t in range(0, len(infos), every):
+            info, distance = infos[t]
+            print(f"  step {t:3d}: stage {info['n_regions_touched']}, grasping {int(info['grasping'])}, fingers "
+                  f"{info['gripper_opening']:.3f} m, handle {distance:.3f} m, nut height {info['nut_height']:+.3f} m, "
+                  f"peg axis {info['peg_xy']:.3f} m, yaw {info['yaw_error']:+4.0f} deg, force {info['f_total']:5.1f} N")
+
+
 def rl_mechanism(logs: str, chunk: int, until: int | None = None, kl: bool = False) -> None:
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
@@ -167,10 +185,11 @@ def stages(paths: list[str]) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("what", choices=("failures", "timeline", "releases", "reward-terms", "rl-mechanism", "stages"))
-    parser.add_argument("source", nargs="+", help="a LeRobot checkpoint (failures, timeline, reward-terms) or a pacact "
-                        "train log folder (rl-mechanism), then N: validation episodes, or c (control steps per chunk) "
-                        "for rl-mechanism; for stages, evaluation JSON files")
+    parser.add_argument("what", choices=("failures", "timeline", "trace", "releases", "reward-terms", "rl-mechanism",
+                                                   "stages"))
+    parser.add_argument("source", nargs="+", help="a LeRobot checkpoint (failures, timeline, trace, reward-terms) or a "
+                        "pacact train log folder (rl-mechanism), then N: validation episodes, or c (control steps per "
+                        "chunk) for rl-mechanism; for stages, evaluation JSON files")
     parser.add_argument("--until", type=int, help="rl-mechanism: only the first UNTIL chunk steps of each run")
     parser.add_argument("--kl", action="store_true", help="rl-mechanism: also the KL to the BC per quarter of the "
                         "updates, the largest approx KL and the mean clip fraction")
@@ -181,8 +200,8 @@ def main() -> None:
         parser.error(f"{args.what} takes a source and N, got {args.source}")
     source, n = args.source[0], int(args.source[1])
     torch.set_num_threads(1)
-    commands = {"failures": failures, "timeline": timeline, "releases": releases, "reward-terms": reward_terms,
-                "rl-mechanism": rl_mechanism}
+    commands = {"failures": failures, "timeline": timeline, "trace": trace, "releases": releases,
+                "reward-terms": reward_terms, "rl-mechanism": rl_mechanism}
     commands[args.what](source, n, *([args.until, args.kl] if args.what == "rl-mechanism" else []))
 
 

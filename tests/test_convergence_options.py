@@ -272,6 +272,11 @@ def test_noise_probe_overrides_one_dimension_and_counts_rescues(state_ckpt):
     assert (row["mean_failures"], row["mean_failures_rescued_by_any"]) == (2, 1)
     assert row["per_seed_success"] == [0.5, 0.0, 0.5]
     assert row["success_on_mean_failures"] == 0.25 and row["success_on_mean_successes"] == 0.5
+    # --only-mean-failures: the sampled rows then run on seeds 0 and 1 only, paired with their mean rollouts
+    seeds, failed = probe.mean_failures([10, 11, 12], mean)
+    assert seeds == [10, 11] and failed == mean[:2]
+    row = probe.summarise("failures", episodes[:4], failed, samples=2)
+    assert (row["mean_failures"], row["wins_over_mean"], row["losses_to_mean"]) == (2, 1, 0)
 
 
 def test_gradient_agreement_is_the_whole_rollouts_surrogate_gradient(state_ckpt):

@@ -405,3 +405,27 @@ def test_square_diagnosis_stages_counts_failures_by_the_last_stage_reached(tmp_p
     rows = {line.split()[0]: line.split()[1:] for line in capsys.readouterr().out.splitlines()[1:]}
     assert rows["BC"] == ["1/5", "1", "/", "0", "/", "2", "/", "1"]
     assert rows["DP"] == ["1/2", "0", "/", "0", "/", "1", "/", "0"]
+
+
+def test_square_diagnosis_trace_prints_each_failure_every_n_steps(tmp_path, capsys):
+    """benchmarks/square_diagnosis.py trace: a failed validation episode (an untrained tiny ACT fails all 500 steps)
+    printed every ``every`` steps, with the state the failure analysis reads."""
+    import importlib.util
+    from pathlib import Path
+
+    import torch
+    from tiny_act import STATE_ONLY, make_tiny_checkpoint
+
+    torch.set_num_threads(1)
+    path = Path(__file__).parents[1] / "benchmarks" / "square_diagnosis.py"
+    spec = importlib.util.spec_from_file_location("square_diagnosis", path)
+    diagnosis = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(diagnosis)
+    ckpt = make_tiny_checkpoint(tmp_path / "act", **STATE_ONLY, state_dim=9, env_dim=7, action_dim=7)
+    diagnosis.trace(str(ckpt), 1, every=125)
+    lines = capsys.readouterr().out.splitlines()
+    header = next(line for line in lines if line.startswith("episode"))
+    steps = [line for line in lines if line.startswith("  step")]
+    assert header.startswith("episode 0: stage ") and header.endswith("steps 500")
+    assert [int(line.split()[1].rstrip(":")) for line in steps] == [0, 125, 250, 375]
+    assert all("nut height" in line and "peg axis" in line for line in steps)
