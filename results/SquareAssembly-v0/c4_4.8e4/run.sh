@@ -4,7 +4,8 @@
 # 36's continuation was lost with its machine), then seeds 22 and 32 trained in one go to 4.8·10⁴ chunks (1.9·10⁵
 # control steps; the paper's budget is ~3.2·10⁵), no validation (final models only), a checkpoint every 2,000 chunks.
 # Then each seed's final model and its 2.4·10⁴-chunk checkpoint on the 150 test episodes. Two lanes (a: prep, seed 22;
-# b: seed 32), at most two processes on the 2 cores. Resumable: rerun the same lanes.
+# b: seed 32), at most two processes on the 2 cores. Resumable: rerun the same lanes. Session 38 added lane c (seed
+# 42, the same way, beside other work).
 #   nohup bash results/SquareAssembly-v0/c4_4.8e4/run.sh a > runs/c4_48k_lane_a.log 2>&1 &
 set -uo pipefail
 cd "$(dirname "$0")/../../.."; export OMP_NUM_THREADS=1 MKL_NUM_THREADS=1 HF_HUB_OFFLINE=1
@@ -63,5 +64,6 @@ case $1 in
   a) prep; lane 22 ;;
   b) until [ -e $D/act/model.safetensors ]; do sleep 30; done
      lane 32 ;;
+  c) lane 42 ;;
 esac
 echo DONE $1
