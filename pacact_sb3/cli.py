@@ -14,7 +14,7 @@ import tempfile
 from dataclasses import replace
 from pathlib import Path
 
-from .demo import DemoConfig
+from .demo import STAGES, DemoConfig
 from .metrics import PAPER_SEEDS, VALIDATION_SEED
 
 QUICK_TIMESTEPS = 12_000  # pacact demo --quick: chunk steps per seed
@@ -192,7 +192,7 @@ def demo_config(args: argparse.Namespace) -> DemoConfig:
 def _demo(args: argparse.Namespace) -> int:
     from .demo import run_demo
 
-    run_demo(args.out, demo_config(args), results_dir=args.results)
+    run_demo(args.out, demo_config(args), results_dir=args.results, until=args.until)
     return 0
 
 
@@ -383,6 +383,9 @@ def build_parser() -> argparse.ArgumentParser:
                       help="chunk steps between validation evaluations (learning curve, best_model.zip)")
     demo.add_argument("--validation-episodes", type=int, default=defaults.validation_episodes,
                       help=f"deterministic episodes per validation evaluation (seed {VALIDATION_SEED})")
+    demo.add_argument("--until", choices=list(STAGES), default=None, metavar="STAGE",
+                      help=f"stop after this stage ({', '.join(STAGES)}), e.g. pretrain: the dataset and BC an "
+                           "experiment starts from; rerun without it to go on")
     demo.set_defaults(func=_demo)
 
     rep = sub.add_parser(

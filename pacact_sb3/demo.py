@@ -41,6 +41,9 @@ if TYPE_CHECKING:
     from .pretrain import PretrainPreset
 
 ZOO_CPU = packaged_config("pac_ppo_cpu.yml")  # the repository's zoo_configs/, shipped as package data
+# `pacact demo --until NAME`: the stages in order, by their command-line names
+STAGES = {"collect": "collect", "pretrain": "pretrain", "evaluate-bc": "evaluate BC", "train": "PAC-ACT training",
+          "export": "export", "evaluate": "evaluate PAC-ACT"}
 FINAL_WINDOW = 0.2  # the paper's ablation table: mean over the last 20% of the evaluations
 
 
@@ -198,10 +201,12 @@ def _notes(cfg: DemoConfig, summary: dict, demonstrations: int, preset_name: str
 
 
 def run_demo(out: str | Path = "runs/demo", config: DemoConfig | None = None, zoo_config: str | Path = ZOO_CPU,
-             progress: bool = True, results_dir: str | Path | None = None) -> Path:
+             progress: bool = True, results_dir: str | Path | None = None, until: str | None = None) -> Path | None:
     """Run (or resume) the demo; return the path of the markdown report.
 
     :param results_dir: also copy the small result files (report, summary, plots) to ``results_dir/<env id>/``.
+    :param until: stop after this stage (a key of :data:`STAGES`, e.g. ``"pretrain"``: the BC an experiment starts
+        from) and return None; a later call without it resumes from there.
     """
     from pacact_envs.recording import record_dataset
 
@@ -213,6 +218,8 @@ def run_demo(out: str | Path = "runs/demo", config: DemoConfig | None = None, zo
     from .zoo import build_run
 
     cfg = config or DemoConfig()
+    if until is not None and until not in STAGES:
+        raise ValueError(f"unknown demo stage {until!r}; the stages: {', '.join(STAGES)}")
     if cfg.validation_freq <= 0 or not cfg.pacact_seeds:
         raise ValueError("the demo needs validation_freq > 0 and at least one PAC-ACT seed (it reports the "
                          "validation curves)")
@@ -222,7 +229,13 @@ def run_demo(out: str | Path = "runs/demo", config: DemoConfig | None = None, zo
     timings_file = out / "timings.json"  # stage wall times, kept over resumed runs
     timings: dict[str, float] = json.loads(timings_file.read_text()) if timings_file.exists() else {}
 
+    stopped = False  # the `until` stage is behind: the later ones do nothing
+
     def stage(name: str, done: bool, work) -> None:
+        nonlocal stopped
+        if stopped:
+            return
+        stopped = until is not None and name == STAGES[until]
         if done:
             print(f"[demo] {name}: already done, skipped")
             return
@@ -277,6 +290,9 @@ def run_demo(out: str | Path = "runs/demo", config: DemoConfig | None = None, zo
     stage("evaluate PAC-ACT", all((out / f"eval_{kind}_s{seed}.json").exists()
                                   for kind in ("final", "best") for seed in run_dirs), evaluate_seeds)
 
+    if stopped:
+        print(f"[demo] stopped after {STAGES[until]!r} (--until {until}); rerun without it to go on")
+        return None
     load = lambda name: json.loads((out / name).read_text())  # noqa: E731
     bc = load("eval_bc.json")
     finals = {seed: load(f"eval_final_s{seed}.json") for seed in run_dirs}

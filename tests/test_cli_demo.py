@@ -74,6 +74,28 @@ def test_demo_resumes_by_skipping_finished_stages(demo_run, capsys):
     assert (root / "run" / "eval_final_s0.json").stat().st_mtime == kept
 
 
+def test_demo_until_stops_after_a_stage_and_resumes_from_it(tmp_path, capsys):
+    """--until pretrain leaves the dataset and the BC (what an experiment script starts from) and nothing after; the
+    same call without it goes on from there."""
+    zoo = tmp_path / "tiny_zoo.yml"
+    zoo.write_text(tiny_zoo_yaml(n_action_steps=8, n_steps=8, policy_kwargs="dict(log_std_init=-5.5)"))
+    config = DemoConfig(demonstrations=1, pretrain_preset=replace(get_preset("tiny"), images=False),
+                        eval_episodes=1, eval_seeds=(42,), pacact_seeds=(0,), validation_freq=8,
+                        validation_episodes=1)
+    run = tmp_path / "run"
+    assert run_demo(run, config, zoo_config=zoo, progress=False, until="pretrain") is None
+    assert (run / "act" / "model.safetensors").exists() and not (run / "eval_bc.json").exists()
+    assert not (run / "logs").exists() and "stopped after 'pretrain'" in capsys.readouterr().out
+    assert run_demo(run, config, zoo_config=zoo, progress=False, until="evaluate-bc") is None
+    out = capsys.readouterr().out
+    assert out.count("already done, skipped") == 2 and (run / "eval_bc.json").exists()
+    with pytest.raises(ValueError, match="unknown demo stage 'pretrian'"):
+        run_demo(run, config, zoo_config=zoo, progress=False, until="pretrian")
+    with pytest.raises(SystemExit):
+        main(["demo", "--until", "pretrian"])
+    assert "invalid choice: 'pretrian'" in capsys.readouterr().err
+
+
 def test_pretrain_eval_train_subcommands(demo_run, tmp_path):
     root, _, _, zoo = demo_run
     run = root / "run"
