@@ -1,0 +1,64 @@
+"""Session 38: the summary.json of a `c4_variant.sh` experiment from its run folder's test evaluations, paired with
+the control (the zoo preset: the 2.4·10⁴-chunk checkpoints of the same BC and seeds in runs/c4_48k, ../c4_4.8e4/),
+the same runs at 4.8·10⁴ chunks, and the BCs::
+
+    .venv/bin/python results/SquareAssembly-v0/c4_variant_summary.py runs/s38/lr2e6 results/SquareAssembly-v0/lr_2e-6_c4
+"""
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).parents[2] / "benchmarks"))
+from paired_success import paired, successes  # noqa: E402
+
+CONTROL = Path("runs/c4_48k")
+
+
+def record(path: Path) -> dict:
+    episodes = successes(path)
+    return {"success": sum(episodes.values()) / len(episodes),
+            "successful_reset_seeds": sorted(seed for seed, ok in episodes.items() if ok)}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("run", type=Path, help="the variant's run folder (c4_variant.sh's first argument)")
+    parser.add_argument("out", type=Path, help="the results folder that gets summary.json")
+    args = parser.parse_args()
+    run = args.run
+    seeds = [s for s in ("22", "32", "42") if (run / f"eval_final_s{s}.json").exists()]
+    comparisons = {}
+    for seed in seeds:
+        variant = run / f"eval_final_s{seed}.json"
+        against = {"preset at 2.4e4": CONTROL / f"eval_24k_s{seed}.json",
+                   "preset at 4.8e4": CONTROL / f"eval_final_s{seed}.json",
+                   "BC at c = 4": CONTROL / "eval_bc_c4.json", "BC": CONTROL / "eval_bc.json"}
+        comparisons[seed] = {name: paired(path, variant) for name, path in against.items() if path.exists()}
+        for name, result in comparisons[seed].items():
+            print(f"seed {seed}: {run.name} vs {name}: {result}")
+    summary = {
+        "env_id": "SquareAssembly-v0", "episodes": 150, "test_reset_seeds": [22, 32, 42],
+        "bc_success": record(CONTROL / "eval_bc.json")["success"],
+        "bc_c4_success": record(CONTROL / "eval_bc_c4.json")["success"],
+        "final_success": {seed: record(run / f"eval_final_s{seed}.json")["success"] for seed in seeds},
+        "control_success": {seed: record(CONTROL / f"eval_24k_s{seed}.json")["success"] for seed in seeds
+                            if (CONTROL / f"eval_24k_s{seed}.json").exists()},
+        "paired": comparisons,
+        "evaluations": {f"final_s{seed}": record(run / f"eval_final_s{seed}.json") for seed in seeds},
+        "stage_seconds": {line.split()[1]: float(line.split()[2])
+                          for line in (run / "wall.txt").read_text().splitlines()},
+        "command": f"{args.out}/run.sh {' '.join(seeds)}; c4_variant_summary.py {run} {args.out}",
+        # the training and evaluation code the runs ran: fef5404's (later session-38 commits add `pacact demo
+        # --until`, benchmarks/ and docs, nothing `pacact train` or the evaluation runs)
+        "commit": "fef5404",
+        "machine": {"cpu_cores": 2, "gpu": None},
+    }
+    out = args.out / "summary.json"
+    out.write_text(json.dumps(summary, indent=1) + "\n")
+    print(f"wrote {out}")
+
+
+if __name__ == "__main__":
+    main()
