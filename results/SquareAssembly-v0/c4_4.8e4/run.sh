@@ -10,33 +10,10 @@
 set -uo pipefail
 cd "$(dirname "$0")/../../.."; export OMP_NUM_THREADS=1 MKL_NUM_THREADS=1 HF_HUB_OFFLINE=1
 D=runs/c4_48k; E=SquareAssembly-v0; mkdir -p $D
-prep() {
+prep() {  # the demo's collect and pretrain stages (session 37 ran the same calls from a copy of them)
   [ -e $D/act ] && return
-  .venv/bin/python - <<PY >> $D/prep.log 2>&1
-import json, time
-from pathlib import Path
-import torch
-torch.set_num_threads(1)
-from pacact_envs.recording import record_dataset
-from pacact_sb3.demo import ZOO_CPU, recording_options
-from pacact_sb3.pac_ppo import PACPPO
-from pacact_sb3.pretrain import get_preset, pretrain
-from pacact_sb3.zoo import build_run
-out = Path("$D"); timings_file = out / "timings.json"
-timings = json.loads(timings_file.read_text()) if timings_file.exists() else {}
-def stage(name, done, work):
-    if done:
-        return
-    start = time.perf_counter(); work(); timings[name] = time.perf_counter() - start
-    timings_file.write_text(json.dumps(timings, indent=2)); print(name, round(timings[name]), "s", flush=True)
-preset = get_preset("square_cpu")
-env_kwargs = build_run(ZOO_CPU, "$E", algo_cls=PACPPO).env_kwargs
-stage("collect", (out / "dataset").exists(), lambda: record_dataset(
-    "$E", 600, out / "dataset", seed=0, variability=1.0, environment_state=preset.environment_state, cameras=(),
-    **recording_options(env_kwargs)))
-stage("pretrain", (out / "act").exists(), lambda: pretrain(
-    out / "dataset", out / "act", preset="square_cpu", steps=12000, resume=True, seed=0, log_dir=out / "act_tb"))
-PY
+  .venv/bin/pacact demo --env $E --out $D --demonstrations 600 --pretrain-preset square_cpu --pretrain-steps 12000 \
+    --until pretrain >> $D/prep.log 2>&1
 }
 run_dir() { echo $D/logs/pac_ppo/${E}_s$1; }
 train() {

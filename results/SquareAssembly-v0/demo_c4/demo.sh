@@ -3,8 +3,9 @@
 # instead of 2, as ../c4/c4.sh; the working tree's zoo file said 4 while this ran), its stages run in two lanes
 # so that at most two processes share the 2 cores (the demo itself trains its three seeds at once). Every stage is
 # the demo's own call with the demo's arguments, into the demo's run folder:
-#   prep (lane a): the 600 demonstrations (record_dataset, seed 0), square_cpu pretraining (12,000 steps, seed 0),
-#                  the BC's 150 test episodes (eval_bc.json), each timed into timings.json as the demo times them;
+#   prep (lane a): `pacact demo --until evaluate-bc`: the 600 demonstrations (record_dataset, seed 0), square_cpu
+#                  pretraining (12,000 steps, seed 0), the BC's 150 test episodes (eval_bc.json), timed into
+#                  timings.json;
 #   a: prep, then seed 22 (pacact train with the zoo cpu section at c = 4, validation every 6,000 chunks on 30
 #      episodes), then the final test evaluations of seeds 22 and 32, the BC at c = 4 (bc_c4.sh), the best validated
 #      models of seeds 22 and 32; b: waits for the BC, seed 32, then seed 42;
@@ -16,38 +17,9 @@ D=runs/demo_square_c4; E=SquareAssembly-v0; mkdir -p $D
 # lane logs: $D/lane_<lane>.log (nohup bash demo.sh LANE > $D/lane_LANE.log 2>&1 &)
 ARGS="--env $E --out $D --demonstrations 600 --pretrain-preset square_cpu --pretrain-steps 12000 --timesteps 24000
       --validation-freq 6000 --validation-episodes 30"
-prep() {
+prep() {  # the demo's first three stages (session 35 ran the same calls from a copy of them; `--until` came later)
   [ -e $D/eval_bc.json ] && return
-  .venv/bin/python - <<PY >> $D/prep.log 2>&1
-import json, time
-from pathlib import Path
-import torch
-torch.set_num_threads(1)
-from pacact_envs.recording import record_dataset
-from pacact_sb3.demo import ZOO_CPU, recording_options
-from pacact_sb3.evaluation.rollout import evaluate
-from pacact_sb3.evaluation.runners import LeRobotACTRunner
-from pacact_sb3.pac_ppo import PACPPO
-from pacact_sb3.pretrain import get_preset, pretrain
-from pacact_sb3.zoo import build_run
-out = Path("$D"); timings_file = out / "timings.json"
-timings = json.loads(timings_file.read_text()) if timings_file.exists() else {}
-def stage(name, done, work):
-    if done:
-        return
-    start = time.perf_counter(); work(); timings[name] = time.perf_counter() - start
-    timings_file.write_text(json.dumps(timings, indent=2)); print(name, round(timings[name]), "s", flush=True)
-preset = get_preset("square_cpu")
-env_kwargs = build_run(ZOO_CPU, "$E", algo_cls=PACPPO).env_kwargs
-stage("collect", (out / "dataset").exists(), lambda: record_dataset(
-    "$E", 600, out / "dataset", seed=0, variability=1.0, environment_state=preset.environment_state, cameras=(),
-    **recording_options(env_kwargs)))
-stage("pretrain", (out / "act").exists(), lambda: pretrain(
-    out / "dataset", out / "act", preset="square_cpu", steps=12000, resume=True, seed=0, log_dir=out / "act_tb"))
-stage("evaluate BC", (out / "eval_bc.json").exists(), lambda: (out / "eval_bc.json").write_text(json.dumps(
-    evaluate(LeRobotACTRunner(out / "act", name="ACT (BC)"), "$E", seeds=[22, 32, 42], episodes=50,
-             progress=False).to_dict())))
-PY
+  .venv/bin/pacact demo $ARGS --until evaluate-bc >> $D/prep.log 2>&1
 }
 run_dir() { echo $D/logs/pac_ppo/${E}_s$1; }
 train() {
