@@ -176,7 +176,7 @@ def main() -> None:
         rows.append(summarise("deterministic", mean_episodes))
         if args.only_mean_failures:
             seeds, mean_episodes = mean_failures(seeds, mean_episodes)
-            print(f"sampling only the mean's {len(seeds)} failures (reset seeds {list(seeds)})", flush=True)
+            print(f"sampling only the mean's {len(seeds)} failures (reset seeds {seeds})", flush=True)
     overrides = dict(args.dim_log_std)
     suffix = "".join(f", d{dim} {value:+.1f}" for dim, value in overrides.items())
     for space in args.spaces:

@@ -68,6 +68,11 @@ def episodes(checkpoint: str, n: int, track: bool = False, **env_kwargs):
         yield env.unwrapped, infos, start
 
 
+def first_grasp(infos: list) -> int | None:
+    """The step at which an episode first reached the "grasped" stage (None: never)."""
+    return next((t for t, (info, _) in enumerate(infos) if info["n_regions_touched"] >= 1), None)
+
+
 def failures(checkpoint: str, n: int) -> None:
     for i, (env, infos, start) in enumerate(episodes(checkpoint, n)):
         distances = [d for _, d in infos]
@@ -110,7 +115,7 @@ def timeline(checkpoint: str, n: int) -> None:
     again, and how many of the run's control steps come after a miss that nothing followed."""
     wasted = total = 0
     for i, (_, infos, _) in enumerate(episodes(checkpoint, n)):
-        grasp = next((t for t, (info, _) in enumerate(infos) if info["n_regions_touched"] >= 1), None)
+        grasp = first_grasp(infos)
         miss = next((t for t, (info, _) in enumerate(infos[:grasp])
                      if info["gripper_opening"] < MISS_OPENING), None)
         reopened = miss is not None and any(info["gripper_opening"] > 0.04 for info, _ in infos[miss:])
@@ -129,7 +134,7 @@ def trace(checkpoint: str, n: int, every: int = 50) -> None:
     for i, (_, infos, _) in enumerate(episodes(checkpoint, n, track=True)):
         if infos[-1][0]["is_success"]:
             continue
-        grasp = next((t for t, (info, _) in enumerate(infos) if info["n_regions_touched"] >= 1), None)
+        grasp = first_grasp(infos)
         print(f"episode {i}: stage {infos[-1][0]['n_regions_touched']}, first grasp at {grasp}, steps {len(infos)}")
         for t in range(0, len(infos), every):
             info, distance = infos[t]

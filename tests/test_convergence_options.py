@@ -13,7 +13,7 @@ import yaml
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.distributions import DiagGaussianDistribution
 from stable_baselines3.common.env_util import make_vec_env
-from tiny_act import STATE_ONLY
+from tiny_act import STATE_ONLY, load_benchmark
 
 from pacact_sb3 import PACPPO, ACTActorCriticPolicy, ChunkStepWrapper
 from pacact_sb3.demo import ZOO_CPU
@@ -244,20 +244,8 @@ def test_log_std_schedule_is_set_per_rollout_and_not_learned(state_ckpt, tmp_pat
         _model(state_ckpt, log_std_final=-4.0, log_std_anneal=0.0)
 
 
-def _benchmark(name: str):
-    """benchmarks/NAME.py (a diagnosis script behind the README's figures) as a module."""
-    import importlib.util
-    from pathlib import Path
-
-    path = Path(__file__).parents[1] / "benchmarks" / f"{name}.py"
-    spec = importlib.util.spec_from_file_location(name, path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 def test_noise_probe_overrides_one_dimension_and_counts_rescues(state_ckpt):
-    probe = _benchmark("noise_scale")
+    probe = load_benchmark("noise_scale")
     env = ChunkStepWrapper(gym.make(ENV_ID, **STATE_ONLY), n_action_steps=8)
     policy = probe.make_policy(str(state_ckpt), env, -2.5, "normalized", 0.9, {5: -0.5})
     per_step = policy.log_std.detach().view(8, -1)
@@ -282,7 +270,7 @@ def test_noise_probe_overrides_one_dimension_and_counts_rescues(state_ckpt):
 def test_gradient_agreement_is_the_whole_rollouts_surrogate_gradient(state_ckpt):
     """benchmarks/gradient_agreement.py: summed over minibatches, the gradient is that of −mean(Â ∇ log π) over the
     whole rollout, its advantages normalised once over it (not per minibatch), on the ACT parameters only."""
-    probe = _benchmark("gradient_agreement")
+    probe = load_benchmark("gradient_agreement")
     model = _model(state_ckpt, batch_size=4)
     _collect(model)
     grad = probe.rollout_gradient(model)

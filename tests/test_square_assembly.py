@@ -388,15 +388,12 @@ def test_tiny_learn(tmp_path):
 def test_square_diagnosis_stages_counts_failures_by_the_last_stage_reached(tmp_path, capsys):
     """benchmarks/square_diagnosis.py stages: both evaluation formats (a demo eval_*.json, pacact eval's
     results.json), failures binned by the stages they reached, successes apart."""
-    import importlib.util
     import json
     import sys
-    from pathlib import Path
 
-    path = Path(__file__).parents[1] / "benchmarks" / "square_diagnosis.py"
-    spec = importlib.util.spec_from_file_location("square_diagnosis", path)
-    diagnosis = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(diagnosis)
+    from tiny_act import load_benchmark
+
+    diagnosis = load_benchmark("square_diagnosis")
     episodes = [{"success": s, "regions": r} for s, r in [(True, 4), (False, 2), (False, 2), (False, 0), (False, 3)]]
     (tmp_path / "demo.json").write_text(json.dumps({"policy": "BC", "episodes": episodes}))
     (tmp_path / "results.json").write_text(json.dumps({"DP": {"episodes": 5, "per_episode": episodes[:2]}}))
@@ -410,17 +407,11 @@ def test_square_diagnosis_stages_counts_failures_by_the_last_stage_reached(tmp_p
 def test_square_diagnosis_trace_prints_each_failure_every_n_steps(tmp_path, capsys):
     """benchmarks/square_diagnosis.py trace: a failed validation episode (an untrained tiny ACT fails all 500 steps)
     printed every ``every`` steps, with the state the failure analysis reads."""
-    import importlib.util
-    from pathlib import Path
-
     import torch
-    from tiny_act import STATE_ONLY, make_tiny_checkpoint
+    from tiny_act import STATE_ONLY, load_benchmark, make_tiny_checkpoint
 
     torch.set_num_threads(1)
-    path = Path(__file__).parents[1] / "benchmarks" / "square_diagnosis.py"
-    spec = importlib.util.spec_from_file_location("square_diagnosis", path)
-    diagnosis = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(diagnosis)
+    diagnosis = load_benchmark("square_diagnosis")
     ckpt = make_tiny_checkpoint(tmp_path / "act", **STATE_ONLY, state_dim=9, env_dim=7, action_dim=7)
     diagnosis.trace(str(ckpt), 1, every=125)
     lines = capsys.readouterr().out.splitlines()

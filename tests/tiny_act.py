@@ -89,3 +89,14 @@ def tiny_zoo_yaml(env_id: str = "MetalTouch-Contour-v0", n_action_steps: int = 4
         **hyperparams,
     }
     return yaml.safe_dump({env_id: section}, sort_keys=False)
+
+
+def load_benchmark(name: str):
+    """benchmarks/NAME.py (a diagnosis script behind the README's figures) as a module."""
+    import importlib.util
+
+    path = Path(__file__).parents[1] / "benchmarks" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
