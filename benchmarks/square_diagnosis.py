@@ -8,10 +8,10 @@ where the failed episodes that lifted the nut let go of it (distance and yaw to 
 ``reward-terms CKPT N``: each shaped reward term summed per episode and its share of the return's variance.
 ``rl-mechanism LOGS C``: per PAC-ACT run of a ``pacact train`` log folder, the episodes it saw (c control steps per
 chunk) and its critic's explained variance, approx KL and stochastic rollout success, from the tensorboard logs
-(``--until N``: the first N chunk steps, to compare runs at one budget; ``--kl``: also how far the updates move the
-policy). ``stages EVAL...``: where each evaluation's failed episodes stopped (the last progress stage they reached),
-from the JSON a test evaluation wrote (``pacact eval``'s ``results.json`` or ``pacact demo``'s ``eval_*.json``), no
-episode rerun::
+(``--until N``: the first N chunk steps, to compare runs at one budget; ``--kl``: also how far each update moves the
+policy and how far it is from the BC). ``stages EVAL...``: where each evaluation's failed episodes stopped (the last
+progress stage they reached), from the JSON a test evaluation wrote (``pacact eval``'s ``results.json`` or ``pacact
+demo``'s ``eval_*.json``), no episode rerun::
 
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/square_diagnosis.py failures runs/sq3/act200_4000 12
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/square_diagnosis.py timeline runs/sq3h/act200_6000_c8 30
@@ -143,6 +143,11 @@ def trace(checkpoint: str, n: int, every: int = 50) -> None:
                   f"peg axis {info['peg_xy']:.3f} m, yaw {info['yaw_error']:+4.0f} deg, force {info['f_total']:5.1f} N")
 
 
+def per_quarter(values: np.ndarray) -> str:
+    """The means of a logged series' four quarters (fewer for a shorter series), as ``a / b / c / d``."""
+    return " / ".join(f"{q.mean():.3g}" for q in np.array_split(values, min(4, len(values))))
+
+
 def rl_mechanism(logs: str, chunk: int, until: int | None = None, kl: bool = False) -> None:
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
@@ -158,19 +163,23 @@ def rl_mechanism(logs: str, chunk: int, until: int | None = None, kl: bool = Fal
         if "train/explained_variance" not in scalars:  # a run that has not finished its first update yet
             print(f"{run.rsplit('/', 1)[1]}: no update logged yet")
             continue
-        chunks = max(series["rollout/ep_len_mean"])
-        length = scalars["rollout/ep_len_mean"].mean()  # control steps
-        success = scalars["rollout/success_rate"]
-        tenth = max(1, len(success) // 10)
-        print(f"{run.rsplit('/', 1)[1]}: {chunks} chunks, episodes ~{chunks * chunk / length:.0f} "
-              f"(mean length {length:.0f} steps), critic explained variance mean "
-              f"{scalars['train/explained_variance'].mean():.2f}, approx KL {scalars['train/approx_kl'].mean():.3f}, "
-              f"rollout success first / last tenth {success[:tenth].mean():.2f} / {success[-tenth:].mean():.2f}")
-        if kl:  # how far the updates move the policy: the beta1 term's KL to the BC, PPO's approx KL and clipping
-            quarters = np.array_split(scalars["train/kl"], 4)
-            print(f"  KL to the BC per quarter of the updates {' / '.join(f'{q.mean():.3f}' for q in quarters)}, "
+        chunks = max(max(values) for values in series.values())
+        if "rollout/ep_len_mean" in scalars:
+            length = scalars["rollout/ep_len_mean"].mean()  # control steps
+            success = scalars["rollout/success_rate"]
+            tenth = max(1, len(success) // 10)
+            episodes = (f"episodes ~{chunks * chunk / length:.0f} (mean length {length:.0f} steps), rollout success "
+                        f"first / last tenth {success[:tenth].mean():.2f} / {success[-tenth:].mean():.2f}")
+        else:
+            episodes = "no episode finished yet"
+        print(f"{run.rsplit('/', 1)[1]}: {chunks} chunks, {episodes}, critic explained variance mean "
+              f"{scalars['train/explained_variance'].mean():.2f}, approx KL {scalars['train/approx_kl'].mean():.3f}")
+        if kl:  # how far each update moves the policy (the β1 term's KL to π_old, clipping) and how far from the BC
+            print(f"  KL to π_old per quarter of the updates {per_quarter(scalars['train/kl'])}, "
                   f"approx KL max {scalars['train/approx_kl'].max():.3f}, clip fraction mean "
                   f"{scalars['train/clip_fraction'].mean():.3f}")
+            if "rollout/baseline_d_normalized" in scalars:  # Eq. (9)'s d = ‖μ_θ − μ_base‖², normalised units
+                print(f"  distance to the BC d per quarter {per_quarter(scalars['rollout/baseline_d_normalized'])}")
 
 
 def stages(paths: list[str]) -> None:
@@ -196,8 +205,9 @@ def main() -> None:
                         "pacact train log folder (rl-mechanism), then N: validation episodes, or c (control steps per "
                         "chunk) for rl-mechanism; for stages, evaluation JSON files")
     parser.add_argument("--until", type=int, help="rl-mechanism: only the first UNTIL chunk steps of each run")
-    parser.add_argument("--kl", action="store_true", help="rl-mechanism: also the KL to the BC per quarter of the "
-                        "updates, the largest approx KL and the mean clip fraction")
+    parser.add_argument("--kl", action="store_true", help="rl-mechanism: also the β1 term's KL to π_old and "
+                        "the distance d to the BC per quarter of the updates, the largest approx KL and the mean "
+                        "clip fraction")
     args = parser.parse_args()
     if args.what == "stages":
         return stages(args.source)

@@ -404,6 +404,12 @@ class PACPPO(PPO):
             for group in optimizer.param_groups:
                 group["lr"] = lr * group.get("lr_scale", 1.0)  # paper: actor 1e-6, critic 1e-5
 
+    def learn(self, total_timesteps: int, callback: MaybeCallback = None, log_interval: int = 1,
+              tb_log_name: str = "PACPPO", reset_num_timesteps: bool = True, progress_bar: bool = False) -> PACPPO:
+        """PPO's ``learn``, its tensorboard runs named ``PACPPO_N`` (as ``pacact train`` names them)."""
+        return super().learn(total_timesteps, callback=callback, log_interval=log_interval, tb_log_name=tb_log_name,
+                             reset_num_timesteps=reset_num_timesteps, progress_bar=progress_bar)
+
     def export_lerobot(self, out_dir: str, overwrite: bool = False):
         """Write the fine-tuned actor as a LeRobot ACT checkpoint (see ``ACTActorCriticPolicy.export_lerobot``)."""
         return self.policy.export_lerobot(out_dir, overwrite=overwrite)

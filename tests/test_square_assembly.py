@@ -359,10 +359,12 @@ def test_zoo_square_sections_parse():
     assert default_max_steps(ENV_ID) == 500 and default_max_steps("MetalTouch-Contour-v0") == 600
 
 
-def test_tiny_learn(tmp_path):
+def test_tiny_learn(tmp_path, capsys):
+    """A tiny PAC-ACT run on Square learns, evaluates at Square's horizon, and square_diagnosis.py rl-mechanism
+    reads its tensorboard log (the β1 term's KL to π_old, the distance d to the BC)."""
     import torch
     from stable_baselines3.common.env_util import make_vec_env
-    from tiny_act import STATE_ONLY, make_tiny_checkpoint
+    from tiny_act import STATE_ONLY, load_benchmark, make_tiny_checkpoint
 
     from pacact_sb3 import PACPPO, ChunkStepWrapper
     from pacact_sb3.evaluation.rollout import evaluate
@@ -374,15 +376,22 @@ def test_tiny_learn(tmp_path):
     venv = make_vec_env(ENV_ID, n_envs=2, seed=0, env_kwargs=STATE_ONLY,
                         wrapper_class=ChunkStepWrapper, wrapper_kwargs={"n_action_steps": 8})
     model = PACPPO("ACTPolicy", venv, n_steps=8, batch_size=16, n_epochs=1, seed=0,
+                   tensorboard_log=str(tmp_path / "logs/pac_ppo/SquareAssembly-v0_s0/tb"),
                    policy_kwargs={"pretrained_path": str(ckpt), "log_std_init": -3.0})
     assert model.policy.log_std.detach().eq(-3.0).all() and model.action_space.shape == (56,)
     before = model.policy.actor.act.action_head.weight.detach().clone()
-    model.learn(total_timesteps=16)  # 16 chunks x 8 = 128 control steps
-    assert model.num_timesteps == 16
+    model.learn(total_timesteps=32)  # 32 chunks x 8 = 256 control steps: two updates, the first one logged
+    assert model.num_timesteps == 32
     assert not torch.equal(before, model.policy.actor.act.action_head.weight)
     result = evaluate(SB3Runner(model), ENV_ID, seeds=[0], episodes=1, progress=False)
     assert result.max_steps == 500 and result.episodes[0].steps <= 500  # Square's horizon, not Metal Touch's 600
     venv.close()
+    capsys.readouterr()
+    load_benchmark("square_diagnosis").rl_mechanism(str(tmp_path / "logs"), 8, kl=True)
+    run, update, distance = capsys.readouterr().out.splitlines()
+    assert run.startswith("SquareAssembly-v0_s0: 32 chunks, no episode finished yet")
+    assert update.startswith("  KL to π_old per quarter of the updates ") and "nan" not in update
+    assert float(distance.split()[-1]) > 0  # the one update moved the mean away from the frozen baseline
 
 
 def test_square_diagnosis_stages_counts_failures_by_the_last_stage_reached(tmp_path, capsys):
