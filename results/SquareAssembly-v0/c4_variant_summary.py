@@ -2,7 +2,8 @@
 the control (the zoo preset: the 2.4·10⁴-chunk checkpoints of the same BC and seeds in runs/c4_48k, ../c4_4.8e4/),
 the same runs at 4.8·10⁴ chunks, and the BCs::
 
-    .venv/bin/python results/SquareAssembly-v0/c4_variant_summary.py runs/s38/lr2e6 results/SquareAssembly-v0/lr_2e-6_c4
+    .venv/bin/python results/SquareAssembly-v0/c4_variant_summary.py runs/s38/lr2e6 \
+        results/SquareAssembly-v0/lr_2e-6_c4 --commit fef5404
 """
 
 import argparse
@@ -26,6 +27,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("run", type=Path, help="the variant's run folder (c4_variant.sh's first argument)")
     parser.add_argument("out", type=Path, help="the results folder that gets summary.json")
+    parser.add_argument("--commit", required=True, help="the commit whose code the runs trained and evaluated with "
+                        "(session 38's runs: fef5404)")
     args = parser.parse_args()
     run = args.run
     seeds = [s for s in ("22", "32", "42") if (run / f"eval_final_s{s}.json").exists()]
@@ -49,10 +52,9 @@ def main() -> None:
         "evaluations": {f"final_s{seed}": record(run / f"eval_final_s{seed}.json") for seed in seeds},
         "stage_seconds": {line.split()[1]: float(line.split()[2])
                           for line in (run / "wall.txt").read_text().splitlines()},
-        "command": f"{args.out}/run.sh {' '.join(seeds)}; c4_variant_summary.py {run} {args.out}",
-        # the training and evaluation code the runs ran: fef5404's (later session-38 commits add `pacact demo
-        # --until`, benchmarks/ and docs, nothing `pacact train` or the evaluation runs)
-        "commit": "fef5404",
+        "command": f"{args.out}/run.sh {' '.join(seeds)}; "
+                   f"c4_variant_summary.py {run} {args.out} --commit {args.commit}",
+        "commit": args.commit,
         "machine": {"cpu_cores": 2, "gpu": None},
     }
     out = args.out / "summary.json"
