@@ -170,7 +170,7 @@ def _export(args: argparse.Namespace) -> int:
     if not Path(args.model).is_file():  # SB3 would look for <model>.zip
         raise FileNotFoundError(f"no PAC-ACT model at {args.model}")
     model = PACPPO.load(args.model, device="cpu")
-    out = model.export_lerobot(args.out, overwrite=args.overwrite)
+    out = model.export_lerobot(args.out, overwrite=args.overwrite, n_action_steps=args.n_action_steps)
     print(f"LeRobot ACT checkpoint written to {out} (load it with ACTPolicy.from_pretrained)")
     return 0
 
@@ -336,6 +336,8 @@ def build_parser() -> argparse.ArgumentParser:
         epilog=(
             "examples:\n"
             "  pacact export --model logs/pac_ppo/MetalTouch-Contour-v0_s0/final_model.zip --out runs/act_ft\n"
+            "  pacact export --model logs/pac_ppo/SquareAssembly-v0_s22/final_model.zip --out runs/act_c2 "
+            "--n-action-steps 2\n"
             "  pacact export --format onnx --model logs/.../final_model.zip --out runs/actor.onnx"
         ),
     )
@@ -345,6 +347,8 @@ def build_parser() -> argparse.ArgumentParser:
     ex.add_argument("--format", choices=("lerobot", "onnx"), default="lerobot",
                     help="lerobot: a LeRobot ACT checkpoint; onnx: the deployed actor for ONNX Runtime "
                          "(raw observation in, env-unit chunk out) + a JSON of its inputs, output and c")
+    ex.add_argument("--n-action-steps", type=int,
+                    help="lerobot: actions executed per chunk before replanning (default: the c it was trained at)")
     ex.add_argument("--overwrite", action="store_true")
     ex.set_defaults(func=_export)
 

@@ -410,9 +410,9 @@ class PACPPO(PPO):
         return super().learn(total_timesteps, callback=callback, log_interval=log_interval, tb_log_name=tb_log_name,
                              reset_num_timesteps=reset_num_timesteps, progress_bar=progress_bar)
 
-    def export_lerobot(self, out_dir: str, overwrite: bool = False):
+    def export_lerobot(self, out_dir: str, overwrite: bool = False, n_action_steps: int | None = None):
         """Write the fine-tuned actor as a LeRobot ACT checkpoint (see ``ACTActorCriticPolicy.export_lerobot``)."""
-        return self.policy.export_lerobot(out_dir, overwrite=overwrite)
+        return self.policy.export_lerobot(out_dir, overwrite=overwrite, n_action_steps=n_action_steps)
 
     # ------------------------------------------------------------------------------------------- train
     def train(self) -> None:

@@ -261,12 +261,14 @@ class ACTActorCriticPolicy(ActorCriticPolicy):
         return self.get_distribution(observation).get_actions(deterministic=deterministic)
 
     # ------------------------------------------------------------------------------------------- export
-    def export_lerobot(self, out_dir: str | os.PathLike, overwrite: bool = False):
-        """Write the fine-tuned actor as a LeRobot ACT checkpoint (``use_vae`` off, ``n_action_steps = c``,
-        no temporal ensembling, the checkpoint's processors) that ``ACTPolicy.from_pretrained`` loads.
+    def export_lerobot(self, out_dir: str | os.PathLike, overwrite: bool = False, n_action_steps: int | None = None):
+        """Write the fine-tuned actor as a LeRobot ACT checkpoint (``use_vae`` off, no temporal ensembling, the
+        checkpoint's processors) that ``ACTPolicy.from_pretrained`` loads.
 
         :param out_dir: checkpoint directory to create.
         :param overwrite: replace an existing directory.
+        :param n_action_steps: actions LeRobot executes per predicted chunk before it replans; default c, the
+            number the RL updates trained. Fewer replan more often from the same first actions of each chunk.
         :return: the directory.
         """
         import dataclasses
@@ -275,7 +277,11 @@ class ACTActorCriticPolicy(ActorCriticPolicy):
         from lerobot.policies.act.modeling_act import ACTPolicy
         from pacact_envs.recording import RENDERING_FILE
 
-        config = dataclasses.replace(self.lerobot_config, use_vae=False, n_action_steps=self.n_action_steps,
+        n_action_steps = self.n_action_steps if n_action_steps is None else n_action_steps
+        if not 1 <= n_action_steps <= self.lerobot_config.chunk_size:
+            raise ValueError(f"n_action_steps must be in [1, {self.lerobot_config.chunk_size}] (the checkpoint's "
+                             f"chunk_size), got {n_action_steps}")
+        config = dataclasses.replace(self.lerobot_config, use_vae=False, n_action_steps=n_action_steps,
                                      temporal_ensemble_coeff=None, pretrained_backbone_weights=None)
         policy = ACTPolicy(config)
         state = {k: v for k, v in self.actor.act.state_dict().items() if not k.startswith("vae_encoder")}

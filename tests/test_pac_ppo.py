@@ -173,6 +173,15 @@ def test_save_load_both_ways_and_export(img_ckpt, tmp_path):
     with torch.no_grad():
         chunk = post(policy.predict_action_chunk(pre(observation_to_batch(obs))))[0, :8].reshape(-1).numpy()
     np.testing.assert_allclose(chunk, expected, atol=1e-5)
+    replanning = model.export_lerobot(tmp_path / "export_c2", n_action_steps=2)
+    policy, pre, post = load_act_checkpoint(replanning)
+    assert policy.config.n_action_steps == 2  # the same weights, two actions per chunk before replanning
+    with torch.no_grad():
+        chunk = post(policy.predict_action_chunk(pre(observation_to_batch(obs))))[0, :8].reshape(-1).numpy()
+    np.testing.assert_allclose(chunk, expected, atol=1e-5)
+    with pytest.raises(ValueError, match="n_action_steps must be in"):
+        model.export_lerobot(tmp_path / "export_bad", n_action_steps=policy.config.chunk_size + 1)
+    assert not (tmp_path / "export_bad").exists()
     env.close()
 
 

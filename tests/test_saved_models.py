@@ -100,6 +100,9 @@ def test_export_of_a_standalone_zip_keeps_the_rendering_and_processors(trained_z
     with torch.no_grad():
         chunk = post(policy.predict_action_chunk(pre(observation_to_batch(_obs()))))[0, :4].reshape(-1).numpy()
     np.testing.assert_allclose(chunk, expected, atol=1e-5)
+    assert policy.config.n_action_steps == 4  # the c it was trained at, unless --n-action-steps says otherwise
+    assert main(["export", "--model", str(path), "--out", str(tmp_path / "c2"), "--n-action-steps", "2"]) == 0
+    assert load_act_checkpoint(tmp_path / "c2")[0].config.n_action_steps == 2
 
 
 def test_a_kill_during_save_leaves_the_previous_zip(trained_zip, monkeypatch):
