@@ -88,7 +88,9 @@ SquareAssembly-v0:
                                   # from it 82.4% +- 1.1%, every seed above that BC at c = 4 (p 0.012-0.077;
                                   # results/SquareAssembly-v0/, the demo of session 35). At c = 2: 80.0% +- 0.9%,
                                   # no seed significantly above its BC at c = 2 (its demo_c2/); at c = 8: 65.6%
-                                  # (chunk_length/). Runs before session 32 (Square5, ...) used 8, sessions 32-34 2
+                                  # (chunk_length/). Runs before session 32 (Square5, ...) used 8, sessions 32-34 2.
+                                  # The same BC executing 2 scores 83.3%, level with every PAC-ACT model here
+                                  # (session 39, results/SquareAssembly-v0/execution_horizon/)
   env_kwargs:
     cameras: []                   # state-only variant: eef pose + gripper, the nut's pose
     environment_state: true
