@@ -41,8 +41,8 @@ def main() -> None:
         "paired": {f"{a} vs {b}": paired(test[b], test[a]) for a, b in pairs if a in test and b in test},
         "stage_seconds": {line.split()[1]: float(line.split()[2])
                           for line in (RUN / "wall.txt").read_text().splitlines()},
-        "command": "run.sh validate 22 32; run.sh test c2 22 32 42; run.sh test-final c2 22 32 42; run.sh test-bc c2; "
-                   "run.sh test-bc c1; summary.py",
+        "command": "run.sh validate 22 32; run.sh test c2 22 32 42; run.sh test-final c2 22 32 42; "
+                   "run.sh test-bc c2; summary.py",
         "commit": "1929ac0",
         "machine": {"cpu_cores": 2, "gpu": None},
     }
