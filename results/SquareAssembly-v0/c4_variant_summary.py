@@ -12,14 +12,14 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parents[2] / "benchmarks"))
-from paired_success import paired, successes  # noqa: E402
+from paired_success import paired, success_rate, successes  # noqa: E402
 
 CONTROL = Path("runs/c4_48k")
 
 
 def record(path: Path) -> dict:
     episodes = successes(path)
-    return {"success": sum(episodes.values()) / len(episodes),
+    return {"success": success_rate(path),
             "successful_reset_seeds": sorted(seed for seed, ok in episodes.items() if ok)}
 
 

@@ -9,14 +9,9 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parents[3] / "benchmarks"))
-from paired_success import paired, successes  # noqa: E402
+from paired_success import paired, success_rate  # noqa: E402
 
 RUN, CONTROL, OUT = Path("runs/s39/exec"), Path("runs/c4_48k"), Path(__file__).parent
-
-
-def rate(path: Path) -> float:
-    episodes = successes(path)
-    return sum(episodes.values()) / len(episodes)
 
 
 def main() -> None:
@@ -35,9 +30,9 @@ def main() -> None:
                       (f"{budget} s{seed} c4", "BC c2")]
     summary = {
         "env_id": "SquareAssembly-v0", "episodes": 150, "test_reset_seeds": [22, 32, 42],
-        "validation": {path.stem: rate(path) for path in sorted(RUN.glob("val_*.json"))},
+        "validation": {path.stem: success_rate(path) for path in sorted(RUN.glob("val_*.json"))},
         "validation_episodes": 60, "validation_reset_seed": 1000,
-        "test": {name: rate(path) for name, path in test.items()},
+        "test": {name: success_rate(path) for name, path in test.items()},
         "paired": {f"{a} vs {b}": paired(test[b], test[a]) for a, b in pairs if a in test and b in test},
         "stage_seconds": {line.split()[1]: float(line.split()[2])
                           for line in (RUN / "wall.txt").read_text().splitlines()},
