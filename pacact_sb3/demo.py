@@ -36,6 +36,7 @@ import numpy as np
 
 from .configs import packaged_config
 from .metrics import PAPER_SEEDS, VALIDATION_SEED
+from .stage_clock import StageClock
 
 if TYPE_CHECKING:
     from .pretrain import PretrainPreset
@@ -195,7 +196,8 @@ def _notes(cfg: DemoConfig, summary: dict, demonstrations: int, preset_name: str
         "",
         "![learning curve](learning_curve.png)",
         "",
-        f"Stage times this run (s): {json.dumps({k: round(v) for k, v in summary['stage_seconds'].items()})}",
+        "Stage wall times (s; a resumed stage counts every attempt): "
+        + json.dumps({k: round(v) for k, v in summary["stage_seconds"].items()}),
     ]
     return "\n".join(lines)
 
@@ -226,8 +228,7 @@ def run_demo(out: str | Path = "runs/demo", config: DemoConfig | None = None, zo
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     preset = get_preset(cfg.pretrain_preset)
-    timings_file = out / "timings.json"  # stage wall times, kept over resumed runs
-    timings: dict[str, float] = json.loads(timings_file.read_text()) if timings_file.exists() else {}
+    clock = StageClock(out / "timings.json")  # stage wall times, every attempt of a resumed run counted
 
     stopped = False  # the `until` stage is behind: the later ones do nothing
 
@@ -240,11 +241,7 @@ def run_demo(out: str | Path = "runs/demo", config: DemoConfig | None = None, zo
             print(f"[demo] {name}: already done, skipped")
             return
         print(f"[demo] {name} ...")
-        start = time.perf_counter()
-        work()
-        timings[name] = time.perf_counter() - start
-        timings_file.write_text(json.dumps(timings, indent=2))
-        print(f"[demo] {name}: {timings[name]:.0f} s")
+        print(f"[demo] {name}: {clock.run(name, work):.0f} s")
 
     dataset, act_dir = out / "dataset", out / "act"
     demonstrations = cfg.demonstrations or preset.episodes
@@ -298,7 +295,7 @@ def run_demo(out: str | Path = "runs/demo", config: DemoConfig | None = None, zo
     finals = {seed: load(f"eval_final_s{seed}.json") for seed in run_dirs}
     bests = {seed: load(f"eval_best_s{seed}.json") for seed in run_dirs}
     histories = {seed: validation_history(d) for seed, d in run_dirs.items()}
-    summary = summarize(cfg.env_id, bc, finals, bests, histories, timings)
+    summary = summarize(cfg.env_id, bc, finals, bests, histories, clock.seconds)
     report_dir = out / "report"
     report_dir.mkdir(parents=True, exist_ok=True)
     (report_dir / "summary.json").write_text(json.dumps(summary, indent=2))

@@ -5,6 +5,7 @@ import re
 import shutil
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -19,6 +20,7 @@ from pacact_sb3.reproduce.budgets import CONTOUR, TINY
 from pacact_sb3.reproduce.experiments import ABLATION_VARIANTS, demo_config, n_action_steps, zoo_run
 from pacact_sb3.reproduce.plots import moving_average
 from pacact_sb3.reproduce.trajectory import uniform_by_arc_length
+from pacact_sb3.stage_clock import INTERRUPTED, StageClock
 
 torch.set_num_threads(1)
 ROOT = Path(__file__).parents[1]
@@ -124,6 +126,25 @@ def test_rerun_skips_every_finished_stage(tiny_run, capsys):
     out = capsys.readouterr().out
     assert not STAGE_STARTED.findall(out), STAGE_STARTED.findall(out)
     assert out.count("already done, skipped") >= 20
+
+
+def test_stage_clock_counts_the_interrupted_attempts_of_a_stage(tmp_path):
+    path = tmp_path / "timings.json"
+    clock = StageClock(path, interval=0.05)
+
+    def killed_later() -> None:  # the running stage's time is on disk before it ends
+        time.sleep(0.3)
+        assert json.loads(path.read_text())[f"collect {INTERRUPTED}"] >= 0.1
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        clock.run("collect", killed_later)
+    first = json.loads(path.read_text())[f"collect {INTERRUPTED}"]
+    assert first >= 0.3
+    resumed = StageClock(path, interval=0.05)  # a new process picks the run up
+    seconds = resumed.run("collect", lambda: time.sleep(0.1))
+    assert seconds >= first + 0.1
+    assert json.loads(path.read_text()) == {"collect": seconds}  # the interrupted entry is folded in
 
 
 def test_scaling_seeds_option_adds_a_seed_and_keeps_the_finished_one(tiny_run, tmp_path, capsys):

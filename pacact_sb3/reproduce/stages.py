@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import json
 import shutil
-import time
 from collections.abc import Callable
 from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
+from ..stage_clock import StageClock
 from .budgets import Budget
 
 
@@ -17,7 +17,8 @@ class Stages:
     """Named stages of one experiment, each skipped when its outputs exist; wall times in ``timings.json``.
 
     A stage's work writes its outputs last (checkpoints and datasets through a temporary folder), so an
-    interrupted stage reruns and a finished one is never redone.
+    interrupted stage reruns and a finished one is never redone; its wall time counts every attempt
+    (:class:`~pacact_sb3.stage_clock.StageClock`).
 
     :param out: the experiment's folder.
     :param tag: printed before each stage's line.
@@ -26,8 +27,12 @@ class Stages:
     def __init__(self, out: Path, tag: str) -> None:
         self.out, self.tag = out, tag
         out.mkdir(parents=True, exist_ok=True)
-        self.file = out / "timings.json"
-        self.seconds: dict[str, float] = json.loads(self.file.read_text()) if self.file.exists() else {}
+        self.clock = StageClock(out / "timings.json")
+
+    @property
+    def seconds(self) -> dict[str, float]:
+        """Wall time per stage (seconds, all attempts)."""
+        return self.clock.seconds
 
     def run(self, name: str, outputs: Path | list[Path], work: Callable[[], Any]) -> None:
         """Run ``work`` unless every path of ``outputs`` exists.
@@ -41,11 +46,7 @@ class Stages:
             print(f"[{self.tag}] {name}: already done, skipped")
             return
         print(f"[{self.tag}] {name} ...")
-        start = time.perf_counter()
-        work()
-        self.seconds[name] = round(time.perf_counter() - start, 1)
-        self.file.write_text(json.dumps(self.seconds, indent=2))
-        print(f"[{self.tag}] {name}: {self.seconds[name]:.0f} s")
+        print(f"[{self.tag}] {name}: {self.clock.run(name, work):.0f} s")
 
 
 def write_result(path: Path, payload: dict, budget: Budget, stages: Stages,

@@ -1,0 +1,64 @@
+"""Wall times of named stages, kept in a JSON file over interrupted and resumed runs (``pacact demo`` and
+``pacact reproduce``)."""
+
+from __future__ import annotations
+
+import json
+import threading
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+INTERRUPTED = "(interrupted)"
+
+
+class StageClock:
+    """Times stages into ``path`` (``{stage: seconds}``).
+
+    A running stage's time so far is saved every ``interval`` seconds as ``"<stage> (interrupted)"``, so a run
+    killed mid-stage (a session's end) keeps it; the attempt that finishes the stage adds it to its own, and the
+    stage's entry is then the wall time of all its attempts. The file is replaced atomically, never left half
+    written.
+
+    :param path: the JSON file (read if it exists).
+    :param interval: seconds between saves of a running stage's time.
+    """
+
+    def __init__(self, path: Path, interval: float = 60.0) -> None:
+        self.path, self.interval = path, interval
+        self.seconds: dict[str, float] = json.loads(path.read_text()) if path.exists() else {}
+        self._lock = threading.Lock()
+
+    def run(self, name: str, work: Callable[[], Any]) -> float:
+        """Run ``work`` and return the stage's wall time over all its attempts (seconds)."""
+        key = f"{name} {INTERRUPTED}"
+        carried = self.seconds.pop(key, 0.0)
+        start = time.perf_counter()
+        elapsed = lambda: round(carried + time.perf_counter() - start, 1)  # noqa: E731
+        stop = threading.Event()
+
+        def save_running() -> None:
+            while not stop.wait(self.interval):
+                self._save(key, elapsed())
+
+        saver = threading.Thread(target=save_running, daemon=True)
+        saver.start()
+        try:
+            work()
+        except BaseException:
+            self._save(key, elapsed())
+            raise
+        finally:
+            stop.set()
+            saver.join()
+        self.seconds.pop(key, None)
+        self._save(name, elapsed())
+        return self.seconds[name]
+
+    def _save(self, key: str, seconds: float) -> None:
+        with self._lock:
+            self.seconds[key] = seconds
+            tmp = self.path.with_name(f".{self.path.name}.tmp")
+            tmp.write_text(json.dumps(self.seconds, indent=2))
+            tmp.replace(self.path)
