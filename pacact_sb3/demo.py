@@ -1,9 +1,9 @@
 """`pacact demo`: the whole pipeline on one Metal Touch task at CPU scale, reporting PAC-ACT's *final* models.
 
 collect demonstrations -> pretrain ACT (cpu preset) -> evaluate BC -> post-train with PAC-ACT (cpu zoo preset)
-on three training seeds at once (the paper's 22, 32, 42), validating every 1,000 chunks -> export each seed's
-final model -> evaluate every final model (and, labelled, each seed's best validated checkpoint) on the test
-episodes -> report (markdown tables, learning curves, force plots, ``summary.json``).
+on three training seeds (the paper's 22, 32, 42; as many at once as there are cores), validating every 1,000
+chunks -> export each seed's final model -> evaluate every final model (and, labelled, each seed's best validated
+checkpoint) on the test episodes -> report (markdown tables, learning curves, force plots, ``summary.json``).
 
 Every stage writes into the run folder and is skipped when its output is already there, so an interrupted
 demo resumes where it stopped (pretraining and PAC-ACT training also resume from their own checkpoints)::
@@ -58,7 +58,7 @@ class DemoConfig:
     pretrain_preset: str | PretrainPreset = "cpu"
     pretrain_steps: int | None = None  # None: the preset's
     pacact_timesteps: int | None = None  # chunk steps per seed; None: the zoo cpu section's n_timesteps
-    pacact_seeds: tuple[int, ...] = PAPER_SEEDS  # the paper's training seeds; one process each, at once
+    pacact_seeds: tuple[int, ...] = PAPER_SEEDS  # the paper's training seeds; one process each, one per core at once
     eval_episodes: int = 50  # per evaluation seed
     eval_seeds: tuple[int, ...] = PAPER_SEEDS  # paper's seeds: the same 3 x 50 deterministic episodes for all
     eval_max_steps: int | None = None  # test and validation episodes' step limit; None: the env family's (600 / 500)
@@ -113,10 +113,11 @@ def _steps_done(run_dir: Path, total: int) -> int:
 
 
 def train_seeds(run_dirs: dict[int, Path], train_kwargs: dict, total: int, progress: bool) -> None:
-    """PAC-ACT on every seed at once (a process each), with one progress bar over all of them."""
+    """PAC-ACT on every seed, a process each and as many at once as there are cores, with one progress bar over
+    all of them."""
     from tqdm.auto import tqdm
 
-    with _pool(len(run_dirs)) as pool:
+    with _pool(min(len(run_dirs), os.cpu_count() or 1)) as pool:
         futures = [pool.submit(_train_one, {**train_kwargs, "seed": seed}) for seed in run_dirs]
         with tqdm(total=total * len(run_dirs), desc="PAC-ACT (all seeds)", unit="chunk", disable=not progress) as bar:
             while not all(f.done() for f in futures):
