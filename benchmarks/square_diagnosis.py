@@ -11,7 +11,8 @@ chunk) and its critic's explained variance, approx KL and stochastic rollout suc
 (``--until N``: the first N chunk steps, to compare runs at one budget; ``--kl``: also how far each update moves the
 policy and how far it is from the BC). ``stages EVAL...``: where each evaluation's failed episodes stopped (the last
 progress stage they reached), from the JSON a test evaluation wrote (``pacact eval``'s ``results.json`` or ``pacact
-demo``'s ``eval_*.json``), no episode rerun::
+demo``'s ``eval_*.json``), no episode rerun. ``overlap EVAL...``: whether evaluations on the same test episodes fail
+the same ones: episodes failed by k of them against what independent failures at each one's rate would give::
 
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/square_diagnosis.py failures runs/sq3/act200_4000 12
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/square_diagnosis.py timeline runs/sq3h/act200_6000_c8 30
@@ -21,6 +22,7 @@ demo``'s ``eval_*.json``), no episode rerun::
     .venv/bin/python benchmarks/square_diagnosis.py rl-mechanism runs/exp/Square/logs 8
     .venv/bin/python benchmarks/square_diagnosis.py stages runs/demo_square_c2/eval_bc.json \
         runs/demo_square_c2/eval_final_s*.json
+    .venv/bin/python benchmarks/square_diagnosis.py overlap runs/c4_48k/eval_final_s*.json
 """
 
 from __future__ import annotations
@@ -29,6 +31,8 @@ import argparse
 import collections
 import glob
 import json
+import sys
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -197,20 +201,41 @@ def stages(paths: list[str]) -> None:
                   + " / ".join(f"{failed.get(i, 0):>2}" for i in range(len(names))))
 
 
+def overlap(paths: list[str]) -> None:
+    """Episodes failed by k of the evaluations (k = 0 … n), observed and expected if each evaluation failed its
+    episodes independently at its own rate (a Poisson-binomial): a hard core shows as an excess at k = n."""
+    sys.path.insert(0, str(Path(__file__).parent))
+    from paired_success import successes
+
+    outcomes = [successes(path) for path in paths]
+    if any(o.keys() != outcomes[0].keys() for o in outcomes):
+        raise SystemExit("overlap needs evaluations of the same test episodes")
+    failed_by = collections.Counter(sum(not o[e] for o in outcomes) for e in outcomes[0])
+    expected = np.array([1.0])  # P(k failures) over the evaluations added so far
+    for o in outcomes:
+        rate = 1 - sum(o.values()) / len(o)
+        expected = np.append(expected * (1 - rate), 0) + np.insert(expected * rate, 0, 0)
+    print(f"{len(outcomes[0])} episodes; failures per evaluation: "
+          + ", ".join(str(sum(not v for v in o.values())) for o in outcomes))
+    print("failed by k of them:   observed   independent")
+    for k in range(len(outcomes) + 1):
+        print(f"  k = {k:<2}             {failed_by.get(k, 0):>8}   {expected[k] * len(outcomes[0]):>11.1f}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("what", choices=("failures", "timeline", "trace", "releases", "reward-terms", "rl-mechanism",
-                                                   "stages"))
+                                                   "stages", "overlap"))
     parser.add_argument("source", nargs="+", help="a LeRobot checkpoint (failures, timeline, trace, reward-terms) or a "
                         "pacact train log folder (rl-mechanism), then N: validation episodes, or c (control steps per "
-                        "chunk) for rl-mechanism; for stages, evaluation JSON files")
+                        "chunk) for rl-mechanism; for stages and overlap, evaluation JSON files")
     parser.add_argument("--until", type=int, help="rl-mechanism: only the first UNTIL chunk steps of each run")
     parser.add_argument("--kl", action="store_true", help="rl-mechanism: also the β1 term's KL to π_old and "
                         "the distance d to the BC per quarter of the updates, the largest approx KL and the mean "
                         "clip fraction")
     args = parser.parse_args()
-    if args.what == "stages":
-        return stages(args.source)
+    if args.what in ("stages", "overlap"):
+        return (stages if args.what == "stages" else overlap)(args.source)
     if len(args.source) != 2 or not args.source[1].isdigit():
         parser.error(f"{args.what} takes a source and N, got {args.source}")
     source, n = args.source[0], int(args.source[1])

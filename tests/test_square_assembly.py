@@ -413,6 +413,28 @@ def test_square_diagnosis_stages_counts_failures_by_the_last_stage_reached(tmp_p
     assert rows["DP"] == ["1/2", "0", "/", "0", "/", "1", "/", "0"]
 
 
+def test_square_diagnosis_overlap_counts_episodes_by_how_many_evaluations_fail_them(tmp_path, capsys):
+    """benchmarks/square_diagnosis.py overlap: episodes failed by k of the evaluations, beside the independent
+    (Poisson-binomial) expectation; evaluations of other episodes are refused."""
+    import json
+    import sys
+
+    from tiny_act import load_benchmark
+
+    diagnosis = load_benchmark("square_diagnosis")
+    outcomes = {"a": [False, False, True, True], "b": [False, False, True, True]}  # the same two failures
+    for name, success in outcomes.items():
+        episodes = [{"seed": i, "success": ok} for i, ok in enumerate(success)]
+        (tmp_path / f"{name}.json").write_text(json.dumps({"policy": name, "episodes": episodes}))
+    sys.argv = ["square_diagnosis.py", "overlap", str(tmp_path / "a.json"), str(tmp_path / "b.json")]
+    diagnosis.main()
+    rows = {int(line.split()[2]): line.split()[3:] for line in capsys.readouterr().out.splitlines()[2:]}
+    assert rows == {0: ["2", "1.0"], 1: ["0", "2.0"], 2: ["2", "1.0"]}  # independent at 1/2: 1/4, 1/2, 1/4 of 4
+    (tmp_path / "b.json").write_text(json.dumps({"policy": "b", "episodes": [{"seed": 9, "success": True}]}))
+    with pytest.raises(SystemExit, match="same test episodes"):
+        diagnosis.main()
+
+
 def test_square_diagnosis_trace_prints_each_failure_every_n_steps(tmp_path, capsys):
     """benchmarks/square_diagnosis.py trace: a failed validation episode (an untrained tiny ACT fails all 500 steps)
     printed every ``every`` steps, with the state the failure analysis reads."""
