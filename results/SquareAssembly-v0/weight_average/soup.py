@@ -1,11 +1,14 @@
 """Weight average of PAC-ACT models trained from one BC: θ = θ_BC + K · mean_i(θ_i − θ_BC), as a LeRobot checkpoint.
 
 K = 1 is the plain average of the models; K = n (their number) adds every model's update to the BC. Prints how the
-models' updates relate in weight space (norms, pairwise cosines). Session 40, issue 13::
+models' updates relate in weight space (norms, pairwise cosines); without ``--out``, only that. Session 40, issue
+13::
 
     .venv/bin/python results/SquareAssembly-v0/weight_average/soup.py --bc runs/c4_48k/act \
         --models runs/s39/exec/pacact_s48k22 runs/s39/exec/pacact_s48k32 runs/s39/exec/pacact_s48k42 --scale 1 \
         --out runs/s40/soup/k1
+    .venv/bin/python results/SquareAssembly-v0/weight_average/soup.py --bc runs/c4_48k/act \
+        --models runs/s39/exec/pacact_s22 runs/s39/exec/pacact_s48k22   # one run at 2.4·10⁴ and 4.8·10⁴ chunks
 """
 
 import argparse
@@ -29,8 +32,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--bc", required=True, help="the BC's LeRobot checkpoint the models started from")
     parser.add_argument("--models", nargs="+", required=True, help="the models' exported LeRobot checkpoints")
-    parser.add_argument("--scale", type=float, required=True, help="K")
-    parser.add_argument("--out", required=True)
+    parser.add_argument("--scale", type=float, default=1.0, help="K")
+    parser.add_argument("--out", help="write θ here (a LeRobot checkpoint folder)")
     args = parser.parse_args()
     bc = load_file(Path(args.bc) / "model.safetensors")
     models = [load_file(Path(m) / "model.safetensors") for m in args.models]
@@ -43,6 +46,8 @@ def main() -> None:
           + f"; their mean {norm(mean):.4f}")
     print("pairwise cosines of the updates: " + ", ".join(
         f"{i}-{j} {cosine(updates[i], updates[j]):+.3f}" for i, j in itertools.combinations(range(len(updates)), 2)))
+    if args.out is None:
+        return
     out = Path(args.out)
     tmp = out.with_name(f".{out.name}.tmp")
     shutil.rmtree(tmp, ignore_errors=True)
