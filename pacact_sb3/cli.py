@@ -165,10 +165,23 @@ def _export(args: argparse.Namespace) -> int:
         print(f"ONNX actor written to {out} (+ {out.with_suffix('.json').name}); evaluate it with "
               f"pacact eval --policy {out}")
         return 0
+    if Path(args.model).is_dir():  # a LeRobot checkpoint: the same policy, run with another execution
+        from .lerobot_bridge import reconfigure_execution
+
+        if args.n_action_steps is None:
+            raise ValueError("exporting a LeRobot checkpoint changes how it executes: pass --n-action-steps")
+        out = reconfigure_execution(args.model, args.out, args.n_action_steps, args.temporal_ensemble_coeff,
+                                    overwrite=args.overwrite)
+        print(f"LeRobot ACT checkpoint written to {out}: {args.model}'s weights, executing {args.n_action_steps} "
+              "action(s) per chunk" + (" with temporal ensembling" if args.temporal_ensemble_coeff else ""))
+        return 0
     from .pac_ppo import PACPPO
 
     if not Path(args.model).is_file():  # SB3 would look for <model>.zip
         raise FileNotFoundError(f"no PAC-ACT model at {args.model}")
+    if args.temporal_ensemble_coeff is not None:
+        raise ValueError("--temporal-ensemble-coeff re-configures a LeRobot checkpoint: export the .zip first, "
+                         "then pass the exported folder as --model")
     model = PACPPO.load(args.model, device="cpu")
     out = model.export_lerobot(args.out, overwrite=args.overwrite, n_action_steps=args.n_action_steps)
     print(f"LeRobot ACT checkpoint written to {out} (load it with ACTPolicy.from_pretrained)")
@@ -338,17 +351,25 @@ def build_parser() -> argparse.ArgumentParser:
             "  pacact export --model logs/pac_ppo/MetalTouch-Contour-v0_s0/final_model.zip --out runs/act_ft\n"
             "  pacact export --model logs/pac_ppo/SquareAssembly-v0_s22/final_model.zip --out runs/act_c2 "
             "--n-action-steps 2\n"
+            "  pacact export --model runs/act --out runs/act_c2 --n-action-steps 2   # a LeRobot checkpoint, "
+            "replanning every 2 steps\n"
+            "  pacact export --model runs/act --out runs/act_te --n-action-steps 1 --temporal-ensemble-coeff 0.01\n"
             "  pacact export --format onnx --model logs/.../final_model.zip --out runs/actor.onnx"
         ),
     )
     ex.add_argument("--model", required=True,
-                    help="PAC-ACT .zip (with --format onnx also a LeRobot ACT checkpoint folder)")
+                    help="PAC-ACT .zip, or a LeRobot ACT checkpoint folder (lerobot: re-configured to "
+                         "--n-action-steps; onnx: exported)")
     ex.add_argument("--out", required=True, help="checkpoint folder to write (lerobot), or an .onnx file (onnx)")
     ex.add_argument("--format", choices=("lerobot", "onnx"), default="lerobot",
                     help="lerobot: a LeRobot ACT checkpoint; onnx: the deployed actor for ONNX Runtime "
                          "(raw observation in, env-unit chunk out) + a JSON of its inputs, output and c")
     ex.add_argument("--n-action-steps", type=int,
-                    help="lerobot: actions executed per chunk before replanning (default: the c it was trained at)")
+                    help="lerobot: actions executed per chunk before replanning (default for a .zip: the c it "
+                         "was trained at; required for a LeRobot checkpoint)")
+    ex.add_argument("--temporal-ensemble-coeff", type=float,
+                    help="lerobot, from a LeRobot checkpoint: LeRobot's ACT temporal ensembling with this weight "
+                         "(its default 0.01; needs --n-action-steps 1)")
     ex.add_argument("--overwrite", action="store_true")
     ex.set_defaults(func=_export)
 

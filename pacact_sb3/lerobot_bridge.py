@@ -400,6 +400,46 @@ def load_act_checkpoint(
     return policy, preprocessor, postprocessor
 
 
+def reconfigure_execution(
+    checkpoint: str | os.PathLike,
+    out_dir: str | os.PathLike,
+    n_action_steps: int,
+    temporal_ensemble_coeff: float | None = None,
+    overwrite: bool = False,
+) -> Path:
+    """Write a copy of a LeRobot ACT checkpoint that LeRobot runs with another execution: ``n_action_steps``
+    actions per predicted chunk before it replans, or (``temporal_ensemble_coeff``, with ``n_action_steps`` 1) a
+    chunk every step, the overlapping predictions averaged. Weights, processors and rendering settings unchanged
+    (the device fields read ``cpu``, as in every checkpoint this package writes).
+
+    :param checkpoint: the source (anything :func:`resolve_checkpoint` accepts).
+    :param out_dir: checkpoint directory to create (atomically, as :func:`save_act_checkpoint`).
+    :param n_action_steps: in [1, the checkpoint's ``chunk_size``].
+    :param temporal_ensemble_coeff: LeRobot's ACT temporal-ensembling weight (its default 0.01), or None.
+    :param overwrite: replace an existing checkpoint at ``out_dir``.
+    :return: ``out_dir``.
+    :raises ValueError: for an ``n_action_steps`` outside the range, or temporal ensembling with more than 1;
+        nothing is written.
+    """
+    import dataclasses
+
+    from pacact_envs.recording import RENDERING_FILE
+
+    source = resolve_checkpoint(checkpoint)
+    policy, preprocessor, postprocessor = load_act_checkpoint(source)
+    if not 1 <= n_action_steps <= policy.config.chunk_size:
+        raise ValueError(f"n_action_steps must be in [1, {policy.config.chunk_size}] (the checkpoint's "
+                         f"chunk_size), got {n_action_steps}")
+    if temporal_ensemble_coeff is not None and n_action_steps != 1:
+        raise ValueError("temporal ensembling predicts a chunk every step: it needs n_action_steps 1, got "
+                         f"{n_action_steps}")
+    policy.config = dataclasses.replace(policy.config, n_action_steps=n_action_steps,
+                                        temporal_ensemble_coeff=temporal_ensemble_coeff)
+    rendering = source / RENDERING_FILE
+    extra = {RENDERING_FILE: rendering.read_text()} if rendering.is_file() else {}
+    return save_act_checkpoint(policy, preprocessor, postprocessor, out_dir, overwrite=overwrite, extra_files=extra)
+
+
 def check_replaceable(out_dir: str | os.PathLike) -> None:
     """Allow ``overwrite`` of ``out_dir`` only if it is a LeRobot checkpoint (``config.json`` +
     ``model.safetensors``) or absent: never a plain file, a dataset or a folder of anything else.

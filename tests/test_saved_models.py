@@ -105,6 +105,32 @@ def test_export_of_a_standalone_zip_keeps_the_rendering_and_processors(trained_z
     assert load_act_checkpoint(tmp_path / "c2")[0].config.n_action_steps == 2
 
 
+def test_export_of_a_lerobot_checkpoint_changes_only_its_execution(state_ckpt, tmp_path, capsys):
+    """pacact export --model FOLDER: the same weights and processors, executing N actions per chunk or with
+    temporal ensembling; a bad N or ensembling with N > 1 is refused before anything is written."""
+    from pacact_sb3.lerobot_bridge import checkpoint_digest, load_act_checkpoint, observation_to_batch
+
+    assert main(["export", "--model", str(state_ckpt), "--out", str(tmp_path / "c2"), "--n-action-steps", "2"]) == 0
+    assert checkpoint_digest(tmp_path / "c2") == checkpoint_digest(state_ckpt)
+    copy, source = load_act_checkpoint(tmp_path / "c2"), load_act_checkpoint(state_ckpt)
+    assert copy[0].config.n_action_steps == 2 != source[0].config.n_action_steps
+    with torch.no_grad():
+        chunks = [post(policy.predict_action_chunk(pre(observation_to_batch(_obs()))))
+                  for policy, pre, post in (copy, source)]
+    torch.testing.assert_close(chunks[0], chunks[1])
+    te = tmp_path / "te"
+    assert main(["export", "--model", str(state_ckpt), "--out", str(te), "--n-action-steps", "1",
+                 "--temporal-ensemble-coeff", "0.01"]) == 0
+    assert load_act_checkpoint(te)[0].config.temporal_ensemble_coeff == 0.01
+    capsys.readouterr()
+    for bad, message in ((["--n-action-steps", "0"], "n_action_steps must be in [1, "),
+                         (["--n-action-steps", "2", "--temporal-ensemble-coeff", "0.01"], "needs n_action_steps 1"),
+                         ([], "pass --n-action-steps")):
+        assert main(["export", "--model", str(state_ckpt), "--out", str(tmp_path / "bad"), *bad]) == 2
+        assert message in capsys.readouterr().err
+    assert not (tmp_path / "bad").exists()
+
+
 def test_a_kill_during_save_leaves_the_previous_zip(trained_zip, monkeypatch):
     path, _ = trained_zip
     before = path.read_bytes()
