@@ -144,7 +144,8 @@ def _success(result: dict) -> float:
 
 
 def summarize(env_id: str, bc: dict, finals: dict[int, dict], bests: dict[int, dict],
-              histories: dict[int, np.ndarray], timings: dict[str, float]) -> dict:
+              histories: dict[int, np.ndarray], timings: dict[str, float],
+              commits: dict[str, str | None] | None = None) -> dict:
     """``summary.json``: test success of BC and of every seed's final model (best validated beside, labelled),
     the final-window validation mean ± std, the validation curves, and how the figures were made."""
     from .evaluation.report import provenance
@@ -166,6 +167,7 @@ def summarize(env_id: str, bc: dict, finals: dict[int, dict], bests: dict[int, d
         "bc_validation_success": float(next(iter(histories.values()))[0, 1]),
         "validation": {seed: h[:, :2].tolist() for seed, h in histories.items()},
         "stage_seconds": {k: round(v, 1) for k, v in timings.items()},
+        "stage_commits": commits or {},  # the commit each stage finished under (a resumed run may span several)
         **provenance(),
     }
 
@@ -296,7 +298,7 @@ def run_demo(out: str | Path = "runs/demo", config: DemoConfig | None = None, zo
     finals = {seed: load(f"eval_final_s{seed}.json") for seed in run_dirs}
     bests = {seed: load(f"eval_best_s{seed}.json") for seed in run_dirs}
     histories = {seed: validation_history(d) for seed, d in run_dirs.items()}
-    summary = summarize(cfg.env_id, bc, finals, bests, histories, clock.seconds)
+    summary = summarize(cfg.env_id, bc, finals, bests, histories, clock.seconds, clock.commits)
     report_dir = out / "report"
     report_dir.mkdir(parents=True, exist_ok=True)
     (report_dir / "summary.json").write_text(json.dumps(summary, indent=2))

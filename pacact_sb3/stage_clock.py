@@ -14,11 +14,12 @@ INTERRUPTED = "(interrupted)"
 
 
 class StageClock:
-    """Times stages into ``path`` (``{stage: seconds}``).
+    """Times stages into ``path`` (``{stage: seconds}``) and records the git commit each finished under (in
+    ``<path stem>_commits.json`` beside it: a run resumed over sessions may span several).
 
     A running stage's time so far is saved every ``interval`` seconds as ``"<stage> (interrupted)"``, so a run
     killed mid-stage (a session's end) keeps it; the attempt that finishes the stage adds it to its own, and the
-    stage's entry is then the wall time of all its attempts. The file is replaced atomically, never left half
+    stage's entry is then the wall time of all its attempts. The files are replaced atomically, never left half
     written.
 
     :param path: the JSON file (read if it exists).
@@ -27,11 +28,15 @@ class StageClock:
 
     def __init__(self, path: Path, interval: float = 60.0) -> None:
         self.path, self.interval = path, interval
-        self.seconds: dict[str, float] = json.loads(path.read_text()) if path.exists() else {}
+        self.commits_path = path.with_name(f"{path.stem}_commits.json")
+        self.seconds: dict[str, float] = _read(path)
+        self.commits: dict[str, str | None] = _read(self.commits_path)
         self._lock = threading.Lock()
 
     def run(self, name: str, work: Callable[[], Any]) -> float:
         """Run ``work`` and return the stage's wall time over all its attempts (seconds)."""
+        from .evaluation.report import git_commit
+
         key = f"{name} {INTERRUPTED}"
         carried = self.seconds.pop(key, 0.0)
         start = time.perf_counter()
@@ -54,11 +59,21 @@ class StageClock:
             saver.join()
         self.seconds.pop(key, None)
         self._save(name, elapsed())
+        self.commits[name] = git_commit()
+        _write(self.commits_path, self.commits)
         return self.seconds[name]
 
     def _save(self, key: str, seconds: float) -> None:
         with self._lock:
             self.seconds[key] = seconds
-            tmp = self.path.with_name(f".{self.path.name}.tmp")
-            tmp.write_text(json.dumps(self.seconds, indent=2))
-            tmp.replace(self.path)
+            _write(self.path, self.seconds)
+
+
+def _read(path: Path) -> dict:
+    return json.loads(path.read_text()) if path.exists() else {}
+
+
+def _write(path: Path, data: dict) -> None:
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(json.dumps(data, indent=2))
+    tmp.replace(path)

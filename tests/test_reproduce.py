@@ -24,7 +24,8 @@ from pacact_sb3.stage_clock import INTERRUPTED, StageClock
 
 torch.set_num_threads(1)
 ROOT = Path(__file__).parents[1]
-PROVENANCE = {"command", "commit", "machine", "date", "budget", "budget_settings", "stage_seconds", "wall_seconds"}
+PROVENANCE = {"command", "commit", "machine", "date", "budget", "budget_settings", "stage_seconds", "wall_seconds",
+              "stage_commits"}
 STAGE_STARTED = re.compile(r"^\[\w+\] .* \.\.\.$", re.M)  # "[stage tag] name ..." : a stage that ran
 
 
@@ -40,6 +41,8 @@ def _result(root, experiment: str) -> dict:
     data = json.loads((root / "results" / experiment / f"{experiment}.json").read_text())
     assert PROVENANCE <= set(data) and data["budget"] == "tiny" and data["experiment"] == experiment
     assert data["commit"] and data["machine"]["cpu_cores"] >= 1 and data["wall_seconds"] > 0
+    assert data["stage_commits"].keys() == data["stage_seconds"].keys()  # every stage, the commit it finished at
+    assert set(data["stage_commits"].values()) == {data["commit"]}
     return data
 
 
@@ -145,6 +148,8 @@ def test_stage_clock_counts_the_interrupted_attempts_of_a_stage(tmp_path):
     seconds = resumed.run("collect", lambda: time.sleep(0.1))
     assert seconds >= first + 0.1
     assert json.loads(path.read_text()) == {"collect": seconds}  # the interrupted entry is folded in
+    commits = json.loads((tmp_path / "timings_commits.json").read_text())
+    assert list(commits) == ["collect"] and len(commits["collect"]) == 40  # only the finished attempt's commit
 
 
 def test_scaling_seeds_option_adds_a_seed_and_keeps_the_finished_one(tiny_run, tmp_path, capsys):

@@ -130,22 +130,27 @@ def plot_learning_curves(histories: dict[int, np.ndarray], start_success: float,
     return path
 
 
+def git_commit() -> str | None:
+    """The git commit of this package's checkout (None outside a git checkout)."""
+    import subprocess
+
+    try:
+        return subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, check=True,
+                              cwd=Path(__file__).parent).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return None
+
+
 def provenance() -> dict:
     """How a result was made: the command, the git commit, the machine and the date."""
     import os
-    import subprocess
     import sys
     from datetime import UTC, datetime
 
-    try:
-        commit = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, check=True,
-                                cwd=Path(__file__).parent).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        commit = None
     import torch
 
     gpu = torch.cuda.get_device_name(0) if torch.cuda.is_available() else None
-    return {"command": " ".join([Path(sys.argv[0]).name, *sys.argv[1:]]), "commit": commit,
+    return {"command": " ".join([Path(sys.argv[0]).name, *sys.argv[1:]]), "commit": git_commit(),
             "machine": {"cpu_cores": os.cpu_count(), "gpu": gpu},
             "date": datetime.now(UTC).isoformat(timespec="seconds")}
 

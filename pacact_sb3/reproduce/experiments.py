@@ -154,14 +154,21 @@ def success(budget: Budget, out: Path, envs: tuple[str, ...], progress: bool = T
     """Item 1: ACT (BC), Diffusion Policy and PAC-ACT's final models on every task, the same test episodes."""
     stages = Stages(out / "success", "success")
     rows: dict[str, dict] = {}
-    demo_seconds: dict[str, float] = {}  # the tasks' demo stages
+    demo_seconds, demo_commits = {}, {}  # the tasks' demo stages
     for env_id in envs:
         folder = _task(budget, out, env_id, progress)
         summary = _read(folder / "report" / "summary.json")
         diffusion = _diffusion(stages, folder, env_id, budget, progress)
         rows[env_id] = success_row(summary, None if diffusion is None else _success(diffusion))
-        demo_seconds.update({f"{env_id}: {k}": v for k, v in summary["stage_seconds"].items()})
-    return write_success(rows, out / "success" / "report", budget, stages, demo_seconds)
+        _add_demo_stages(env_id, summary, demo_seconds, demo_commits)
+    return write_success(rows, out / "success" / "report", budget, stages, demo_seconds,
+                         upstream_commits=demo_commits)
+
+
+def _add_demo_stages(env_id: str, summary: dict, seconds: dict, commits: dict) -> None:
+    """Add a task's demo stage times and commits (from its ``summary.json``) under ``"<env id>: <stage>"``."""
+    seconds.update({f"{env_id}: {k}": v for k, v in summary["stage_seconds"].items()})
+    commits.update({f"{env_id}: {k}": v for k, v in summary.get("stage_commits", {}).items()})
 
 
 def success_row(summary: dict, diffusion_success: float | None) -> dict:
@@ -177,10 +184,12 @@ def success_row(summary: dict, diffusion_success: float | None) -> dict:
 
 
 def write_success(rows: dict[str, dict], report: Path, budget: Budget, stages: Stages,
-                  upstream: dict[str, float] | None = None, note: str = "") -> Path:
+                  upstream: dict[str, float] | None = None, note: str = "", *,
+                  upstream_commits: dict[str, str | None] | None = None) -> Path:
     """``success.json``, ``success.md`` and ``success.png`` of per-task rows (``"ACT (BC)"``, ``"Diffusion Policy"``:
     a success rate or None; ``"PAC-ACT"``: mean, std and per seed; ``"episodes"``).
 
+    :param upstream: wall times of stages run elsewhere (the tasks' demos); ``upstream_commits`` their commits.
     :param note: a line added under the table (where the rows came from, when not from one run).
     """
     from ..diffusion import MISSING_EXTRA, diffusion_available
@@ -189,7 +198,7 @@ def write_success(rows: dict[str, dict], report: Path, budget: Budget, stages: S
     missing = None if diffusion_available() else MISSING_EXTRA
     write_result(report / "success.json", {"experiment": "success", "tasks": rows, "diffusion_missing": missing,
                                            "pi05": "left out: needs a ~44 GB GPU", "note": note or None},
-                 budget, stages, upstream)
+                 budget, stages, upstream, upstream_commits)
     plot_success(rows, report / "success.png", f"Success across policies ({budget.name} budget)")
 
     def cell(value) -> str:
@@ -218,18 +227,17 @@ def before_after(budget: Budget, out: Path, envs: tuple[str, ...], progress: boo
 
     stages = Stages(out / "before_after", "before_after")
     report = out / "before_after" / "report"
-    tables, demo_seconds = {}, {}
+    tables, demo_seconds, demo_commits = {}, {}, {}
     for env_id in envs:
         folder = _task(budget, out, env_id, progress)
-        seconds = _read(folder / "report" / "summary.json")["stage_seconds"]
-        demo_seconds.update({f"{env_id}: {k}": v for k, v in seconds.items()})
+        _add_demo_stages(env_id, _read(folder / "report" / "summary.json"), demo_seconds, demo_commits)
         names = ["eval_bc.json", "eval_diffusion.json", *(f"eval_final_s{s}.json" for s in budget.train_seeds)]
         results = [EvaluationResult.from_dict(_read(folder / n)) for n in names if (folder / n).exists()]
         write_report(results, report / env_id, notes=f"Budget {budget.name}: BC and PAC-ACT's final models.")
         (report / env_id / "results.json").unlink()  # per-episode lists: in the run folder, not in the results
         tables[env_id] = {r.policy: r.summary() for r in results}
     write_result(report / "before_after.json", {"experiment": "before_after", "tasks": tables}, budget, stages,
-                 demo_seconds)
+                 demo_seconds, demo_commits)
     return report
 
 

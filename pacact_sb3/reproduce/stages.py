@@ -50,15 +50,17 @@ class Stages:
 
 
 def write_result(path: Path, payload: dict, budget: Budget, stages: Stages,
-                 upstream: dict[str, float] | None = None) -> Path:
-    """Write a result JSON with how it was made: command, git commit, machine, date, the budget's settings and the
-    wall time of every stage behind it (``upstream``: stages timed elsewhere, e.g. a task's demo run)."""
+                 upstream: dict[str, float] | None = None,
+                 upstream_commits: dict[str, str | None] | None = None) -> Path:
+    """Write a result JSON with how it was made: command, git commit, machine, date, the budget's settings, the
+    wall time of every stage behind it and the commit it finished under (``upstream``, ``upstream_commits``: stages
+    timed elsewhere, e.g. a task's demo run)."""
     from ..evaluation.report import provenance
 
     seconds = {**(upstream or {}), **stages.seconds}
     payload = {**payload, "budget": budget.name, "budget_settings": asdict(budget),
                "stage_seconds": seconds, "wall_seconds": round(sum(seconds.values()), 1),
-               **provenance()}
+               "stage_commits": {**(upstream_commits or {}), **stages.clock.commits}, **provenance()}
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(payload, indent=2, default=str))
     return path
