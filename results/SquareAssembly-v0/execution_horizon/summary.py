@@ -37,7 +37,9 @@ def main() -> None:
         "stage_seconds": {line.split()[1]: float(line.split()[2])
                           for line in (RUN / "wall.txt").read_text().splitlines()},
         "command": "run.sh validate 22 32; run.sh test c2 22 32 42; run.sh test-final c2 22 32 42; "
-                   "run.sh test-bc c2; summary.py",
+                   "run.sh test-bc c2; run.sh test-bc c1 (session 40); summary.py",
+        "note": "test_bc_c1's wall time includes a 4,644 s pause (SIGSTOP, to keep two processes on the 2 cores): "
+                "~990 s of running",
         "commit": "1929ac0",
         "machine": {"cpu_cores": 2, "gpu": None},
     }
