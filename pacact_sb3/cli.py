@@ -382,8 +382,8 @@ def build_parser() -> argparse.ArgumentParser:
             "examples:\n  pacact demo --out runs/demo      # Contour, 2.4e4 chunks a seed, ~35 min, resumable\n"
             "  pacact demo --quick --out runs/quick   # 1.2e4 chunks, validated every 2,000 (14 min)\n"
             "  pacact demo --env MetalTouch-Diamond-v0 --pretrain-preset cpu_k20 --out runs/diamond --results results\n"
-            "Stages: collect -> pretrain -> evaluate BC -> PAC-ACT (3 seeds at once, validated) -> export the final\n"
-            "models -> evaluate them (and each seed's best validated checkpoint, labelled) -> report."
+            "Stages: collect -> pretrain -> evaluate BC -> PAC-ACT (3 seeds, one per core at once, validated) ->\n"
+            "export the final models -> evaluate them (and each seed's best validated checkpoint, labelled) -> report."
         ),
     )
     demo.add_argument("--env", default=defaults.env_id,
