@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import functools
 import json
 import threading
 import time
@@ -13,9 +14,18 @@ from typing import Any
 INTERRUPTED = "(interrupted)"
 
 
+@functools.cache
+def code_commit() -> str | None:
+    """The git commit of the code this process runs, read once, when its first clock is made (the checkout may move
+    on while a long run goes)."""
+    from .evaluation.report import git_commit
+
+    return git_commit()
+
+
 class StageClock:
-    """Times stages into ``path`` (``{stage: seconds}``) and records the git commit each finished under (in
-    ``<path stem>_commits.json`` beside it: a run resumed over sessions may span several).
+    """Times stages into ``path`` (``{stage: seconds}``) and records the commit of the code each finished under
+    (:func:`code_commit`, in ``<path stem>_commits.json`` beside it: a run resumed over sessions may span several).
 
     A running stage's time so far is saved every ``interval`` seconds as ``"<stage> (interrupted)"``, so a run
     killed mid-stage (a session's end) keeps it; the attempt that finishes the stage adds it to its own, and the
@@ -32,11 +42,10 @@ class StageClock:
         self.seconds: dict[str, float] = _read(path)
         self.commits: dict[str, str | None] = _read(self.commits_path)
         self._lock = threading.Lock()
+        code_commit()  # this process's code, before the checkout can change under a long run
 
     def run(self, name: str, work: Callable[[], Any]) -> float:
         """Run ``work`` and return the stage's wall time over all its attempts (seconds)."""
-        from .evaluation.report import git_commit
-
         key = f"{name} {INTERRUPTED}"
         carried = self.seconds.pop(key, 0.0)
         start = time.perf_counter()
@@ -59,7 +68,7 @@ class StageClock:
             saver.join()
         self.seconds.pop(key, None)
         self._save(name, elapsed())
-        self.commits[name] = git_commit()
+        self.commits[name] = code_commit()
         _write(self.commits_path, self.commits)
         return self.seconds[name]
 
