@@ -167,7 +167,7 @@ def summarize(env_id: str, bc: dict, finals: dict[int, dict], bests: dict[int, d
         "bc_validation_success": float(next(iter(histories.values()))[0, 1]),
         "validation": {seed: h[:, :2].tolist() for seed, h in histories.items()},
         "stage_seconds": {k: round(v, 1) for k, v in timings.items()},
-        "stage_commits": commits or {},  # the commit each stage finished under (a resumed run may span several)
+        "stage_commits": commits or {},  # the commit of the code that ran each stage (a resumed run may span several)
         **provenance(),
     }
 

@@ -400,6 +400,13 @@ def load_act_checkpoint(
     return policy, preprocessor, postprocessor
 
 
+def check_n_action_steps(n_action_steps: int, chunk_size: int) -> None:
+    """:raises ValueError: unless 1 <= ``n_action_steps`` <= ``chunk_size`` (actions LeRobot executes per chunk)."""
+    if not 1 <= n_action_steps <= chunk_size:
+        raise ValueError(f"n_action_steps must be in [1, {chunk_size}] (the checkpoint's chunk_size), got "
+                         f"{n_action_steps}")
+
+
 def reconfigure_execution(
     checkpoint: str | os.PathLike,
     out_dir: str | os.PathLike,
@@ -427,9 +434,7 @@ def reconfigure_execution(
 
     source = resolve_checkpoint(checkpoint)
     policy, preprocessor, postprocessor = load_act_checkpoint(source)
-    if not 1 <= n_action_steps <= policy.config.chunk_size:
-        raise ValueError(f"n_action_steps must be in [1, {policy.config.chunk_size}] (the checkpoint's "
-                         f"chunk_size), got {n_action_steps}")
+    check_n_action_steps(n_action_steps, policy.config.chunk_size)
     if temporal_ensemble_coeff is not None and n_action_steps != 1:
         raise ValueError("temporal ensembling predicts a chunk every step: it needs n_action_steps 1, got "
                          f"{n_action_steps}")

@@ -37,7 +37,13 @@ from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 from torch import nn
 
 from .distributions import ChunkCorrelatedGaussian
-from .lerobot_bridge import checkpoint_digest, rendering_settings, resolve_checkpoint, save_act_checkpoint
+from .lerobot_bridge import (
+    check_n_action_steps,
+    checkpoint_digest,
+    rendering_settings,
+    resolve_checkpoint,
+    save_act_checkpoint,
+)
 from .networks import (
     ACTChunkActor,
     ACTEncoderCritic,
@@ -278,9 +284,7 @@ class ACTActorCriticPolicy(ActorCriticPolicy):
         from pacact_envs.recording import RENDERING_FILE
 
         n_action_steps = self.n_action_steps if n_action_steps is None else n_action_steps
-        if not 1 <= n_action_steps <= self.lerobot_config.chunk_size:
-            raise ValueError(f"n_action_steps must be in [1, {self.lerobot_config.chunk_size}] (the checkpoint's "
-                             f"chunk_size), got {n_action_steps}")
+        check_n_action_steps(n_action_steps, self.lerobot_config.chunk_size)
         config = dataclasses.replace(self.lerobot_config, use_vae=False, n_action_steps=n_action_steps,
                                      temporal_ensemble_coeff=None, pretrained_backbone_weights=None)
         policy = ACTPolicy(config)
