@@ -25,6 +25,7 @@ import json
 import multiprocessing
 import os
 import shutil
+import threading
 import time
 from concurrent.futures import ProcessPoolExecutor
 from contextlib import nullcontext
@@ -98,8 +99,21 @@ def _evaluate_one(args: tuple) -> dict:
                     progress=False).to_dict()
 
 
+def _exit_with_parent(parent: int) -> None:
+    """Worker initializer: end this process once the one that started it is gone, so a killed demo or reproduce
+    run leaves no trainer running on the cores."""
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(2)
+        os._exit(1)
+
+    threading.Thread(target=watch, daemon=True).start()
+
+
 def _pool(workers: int) -> ProcessPoolExecutor:
-    return ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
+    return ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
+                               initializer=_exit_with_parent, initargs=(os.getpid(),))
 
 
 def _steps_done(run_dir: Path, total: int) -> int:

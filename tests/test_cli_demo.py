@@ -1,7 +1,12 @@
 """`pacact demo` end to end and the pretrain / eval / train subcommands, all at tiny scale."""
 
 import json
+import signal
+import subprocess
+import sys
+import time
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pacact_envs  # noqa: F401  (registers the env ids)
@@ -159,3 +164,32 @@ def test_demo_quick_halves_the_contour_budget_and_refuses_timesteps_beside_it(ca
     assert quick.pacact_timesteps == QUICK_TIMESTEPS and quick.validation_freq == 2 * full.validation_freq
     assert main(["demo", "--quick", "--timesteps", "500", "--out", "unused"]) == 2
     assert "--quick or --timesteps" in capsys.readouterr().err
+
+
+PARENT_THAT_DIES = """
+import os, signal, sys, time
+from pacact_sb3.demo import _pool
+pool = _pool(2)
+futures = [pool.submit(time.sleep, 120) for _ in range(2)]
+time.sleep(2)  # the workers are up and sleeping
+print(" ".join(str(pid) for pid in pool._processes), flush=True)
+os.kill(os.getpid(), signal.SIGKILL)
+"""
+
+
+def _running(pid: int) -> bool:
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().split(")")[-1].split()[0] != "Z"
+    except FileNotFoundError:
+        return False
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads process states from /proc")
+def test_seed_workers_end_when_the_demo_process_is_killed():
+    done = subprocess.run([sys.executable, "-c", PARENT_THAT_DIES], capture_output=True, text=True, timeout=120)
+    workers = [int(pid) for pid in done.stdout.split()]
+    assert done.returncode == -signal.SIGKILL and len(workers) == 2, done.stderr
+    deadline = time.monotonic() + 30
+    while any(map(_running, workers)) and time.monotonic() < deadline:
+        time.sleep(0.5)
+    assert not any(map(_running, workers)), "a worker outlived the killed parent"
