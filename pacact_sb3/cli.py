@@ -78,7 +78,8 @@ def _pretrain(args: argparse.Namespace) -> int:
         from .diffusion import pretrain_diffusion
 
         out = pretrain_diffusion(args.dataset, args.out, preset=args.preset, steps=args.steps, seed=args.seed,
-                                 device=args.device, resume=args.resume)
+                                 device=args.device, resume=args.resume, overwrite=args.overwrite,
+                                 repo_id=args.repo_id, log_dir=args.log_dir)
         print(f"checkpoint written to {out}")
         return 0
     out = pretrain(

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import json
 import os
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -21,12 +21,11 @@ from pacact_envs.recording import RENDERING_FILE
 
 from .lerobot_bridge import (
     check_dataset_folder,
-    check_replaceable,
     policy_features_from_dataset,
     rendering_settings,
     save_act_checkpoint,
 )
-from .pretrain import PolicyPreset, _train, preset_by_name, training_dir
+from .pretrain import PolicyPreset, _train, preset_by_name, training_run
 
 if TYPE_CHECKING:
     from lerobot.policies.diffusion.configuration_diffusion import DiffusionConfig
@@ -147,6 +146,9 @@ def pretrain_diffusion(
     seed: int = 0,
     device: str = "cpu",
     resume: bool = True,
+    overwrite: bool = False,
+    repo_id: str | None = None,
+    log_dir: str | os.PathLike | None = None,
     progress: bool = True,
 ) -> Path:
     """Train LeRobot's ``DiffusionPolicy`` by behaviour cloning on a local LeRobotDataset; write a checkpoint.
@@ -154,14 +156,18 @@ def pretrain_diffusion(
     :param dataset_root: LeRobotDataset folder (e.g. from ``pacact collect``).
     :param out_dir: checkpoint directory to create.
     :param preset: ``"paper"``, ``"cpu"``, ``"tiny"`` or a :class:`DiffusionPreset`.
-    :param steps: override of the preset's steps.
+    :param steps: total optimizer steps (default: the preset's); with ``resume`` the count continues.
     :param seed: seed of initialisation and data order.
     :param device: torch device.
-    :param resume: continue from the newest training checkpoint of this ``out_dir`` if there is one.
+    :param resume: continue from the newest training checkpoint of this ``out_dir`` if there is one, with the
+        preset and seed recorded there (``preset``, ``seed`` unused).
+    :param overwrite: replace an existing ``out_dir`` and discard earlier training checkpoints (unless resuming).
+    :param repo_id: LeRobot repo id of the dataset (a label offline; default ``local/<folder name>``).
+    :param log_dir: tensorboard folder (default ``<out_dir>.training/logs``).
     :param progress: show a tqdm progress bar.
     :return: ``out_dir``.
     :raises ImportError: without the ``diffusers`` package.
-    :raises FileExistsError: if ``out_dir`` exists.
+    :raises FileExistsError: as :func:`~.pretrain.training_run` (``out_dir`` exists without ``overwrite``, ...).
     """
     if not diffusion_available():
         raise ImportError(MISSING_EXTRA)
@@ -171,22 +177,16 @@ def pretrain_diffusion(
     from lerobot.policies.factory import make_policy, make_pre_post_processors
     from lerobot.utils.random_utils import set_seed
 
-    cfg = get_diffusion_preset(preset)
-    cfg = replace(cfg, steps=steps) if steps is not None else cfg
     dataset_root, out_dir = Path(dataset_root).absolute(), Path(out_dir).absolute()
     check_dataset_folder(dataset_root)
-    if out_dir.exists():
-        raise FileExistsError(f"{out_dir} already exists")
-    check_replaceable(out_dir)
-    train_dir = training_dir(out_dir)
-    last = train_dir / "checkpoints" / "last"
-    resume = resume and last.exists()
-    repo_id = f"local/{dataset_root.name}"
+    cfg, seed, train_dir, resume_from = training_run(get_diffusion_preset(preset), seed, steps, out_dir, resume,
+                                                     overwrite)
+    repo_id = repo_id or f"local/{dataset_root.name}"
     meta = LeRobotDatasetMetadata(repo_id, root=dataset_root)
-    if resume:
-        policy = DiffusionPolicy.from_pretrained(last / "pretrained_model", local_files_only=True)
+    if resume_from is not None:
+        policy = DiffusionPolicy.from_pretrained(resume_from / "pretrained_model", local_files_only=True)
         config = policy.config
-        pre, post = make_pre_post_processors(config, pretrained_path=str(last / "pretrained_model"))
+        pre, post = make_pre_post_processors(config, pretrained_path=str(resume_from / "pretrained_model"))
     else:
         inputs, outputs = policy_features_from_dataset(meta.features, images=cfg.images,
                                                        environment_state=cfg.environment_state)
@@ -196,8 +196,8 @@ def pretrain_diffusion(
         pre, post = make_pre_post_processors(config, dataset_stats=meta.stats)
     dataset = LeRobotDataset(repo_id, root=dataset_root, delta_timestamps=resolve_delta_timestamps(config, meta),
                              video_backend="pyav", return_uint8=True)
-    _train(policy, (pre, post), dataset, cfg, train_dir, last if resume else None, seed, None, progress)
+    _train(policy, (pre, post), dataset, cfg, train_dir, resume_from, seed, log_dir, progress)
     info = {"preset": asdict(cfg), "dataset": str(dataset_root), "episodes": dataset.num_episodes,
             "steps": cfg.steps, "parameters": sum(p.numel() for p in policy.parameters())}
-    return save_act_checkpoint(policy, pre, post, out_dir, extra_files={
+    return save_act_checkpoint(policy, pre, post, out_dir, overwrite=overwrite, extra_files={
         "pretrain_info.json": json.dumps(info, indent=2), RENDERING_FILE: json.dumps(rendering_settings(dataset_root))})

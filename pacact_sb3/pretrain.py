@@ -18,6 +18,7 @@ import os
 import shutil
 import tempfile
 import time
+from collections.abc import Iterator
 from dataclasses import MISSING, asdict, dataclass, field, fields, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, ClassVar, Self
@@ -64,6 +65,11 @@ class PolicyPreset:
     @staticmethod
     def config_class() -> type[PreTrainedConfig]:
         raise NotImplementedError
+
+    @classmethod
+    def from_record(cls, record: dict[str, Any]) -> Self:
+        """The preset a training checkpoint recorded (``asdict``, as :data:`RUN_FILE` holds it)."""
+        return cls(**record)
 
     def check(self) -> Self:
         """Return this preset after checking its ``policy`` names against LeRobot's config, and its ``scheduler``.
@@ -391,36 +397,10 @@ def pretrain(
         and neither ``resume`` nor ``overwrite`` is set.
     """
     # Every check first: none of them needs the dataset's frames or a model.
-    cfg = get_preset(preset)
-    if steps is not None and (isinstance(steps, bool) or not isinstance(steps, int) or steps < 1):
-        raise ValueError(f"steps must be an integer >= 1, got {steps!r}")
     dataset_root = Path(dataset_root).expanduser().absolute()
     check_dataset_folder(dataset_root)
     out_dir = Path(out_dir).expanduser().absolute()
-    if out_dir.exists() and not overwrite:
-        raise FileExistsError(f"{out_dir} already exists; pass overwrite=True to replace it")
-    check_replaceable(out_dir)  # before the work: --overwrite replaces a checkpoint, nothing else
-    train_dir = training_dir(out_dir)
-    last = train_dir / "checkpoints" / "last"
-    if resume and not last.exists():
-        logger.info("no training checkpoint at %s to resume: training from scratch", last)
-        resume = False
-    if resume:  # the interrupted run's hyperparameters and seed; only the total step count may change
-        run = _read_json(last / "training_state" / RUN_FILE)
-        cfg, seed = PretrainPreset.from_record(run["preset"]), run["seed"]
-        done = _read_json(last / "training_state" / "training_step.json")["step"]  # LeRobot's TRAINING_STEP
-        if steps is not None and steps < done:
-            raise ValueError(f"the checkpoint {last} is already at {done} steps: resume with steps >= {done} "
-                             f"(got {steps}), or start over (resume=False, overwrite=True)")
-    if steps is not None:
-        cfg = replace(cfg, steps=steps)
-    if not resume and (train_dir / "checkpoints").exists():
-        if not overwrite:
-            raise FileExistsError(
-                f"{train_dir} holds checkpoints of an earlier run; pass resume=True to continue it "
-                "or overwrite=True to start over"
-            )
-        shutil.rmtree(train_dir / "checkpoints")
+    cfg, seed, train_dir, resume_from = training_run(get_preset(preset), seed, steps, out_dir, resume, overwrite)
 
     from lerobot.datasets.factory import resolve_delta_timestamps
     from lerobot.datasets.lerobot_dataset import LeRobotDataset, LeRobotDatasetMetadata
@@ -438,8 +418,8 @@ def pretrain(
 
     if num_threads is not None:
         torch.set_num_threads(num_threads)
-    if resume:
-        policy, preprocessor, postprocessor = load_act_checkpoint(last / "pretrained_model", device=device)
+    if resume_from is not None:
+        policy, preprocessor, postprocessor = load_act_checkpoint(resume_from / "pretrained_model", device=device)
         config = policy.config
         if set(config.input_features) != set(input_features):
             raise ValueError(
@@ -468,7 +448,7 @@ def pretrain(
         dataset,
         cfg,
         train_dir,
-        last if resume else None,
+        resume_from,
         seed,
         log_dir,
         progress,
@@ -480,7 +460,7 @@ def pretrain(
         "episodes": dataset.num_episodes,
         "frames": dataset.num_frames,
         "steps": cfg.steps,
-        "final_loss": _read_json(last / "training_state" / "losses.json")["loss"],
+        "final_loss": _read_json(train_dir / "checkpoints" / "last" / "training_state" / "losses.json")["loss"],
     }
     return save_act_checkpoint(
         policy,
@@ -507,7 +487,6 @@ def _train(
     """``lerobot-train``'s offline loop for one process; checkpoints to ``train_dir/checkpoints``."""
     from lerobot.common.train_utils import load_training_state
     from lerobot.datasets import EpisodeAwareSampler, compute_sampler_state
-    from lerobot.utils.utils import cycle
     from torch.utils.tensorboard import SummaryWriter
     from tqdm.auto import tqdm
 
@@ -542,7 +521,7 @@ def _train(
         pin_memory=device.type == "cuda",
         persistent_workers=cfg.num_workers > 0,
     )
-    batches = cycle(dataloader)
+    batches = _cycle(dataloader, resume_from)
     writer = SummaryWriter(str(log_dir or train_dir / "logs"), purge_step=step or None)
     policy.train()
     window: dict[str, list[float]] = {}
@@ -581,6 +560,26 @@ def _train(
     finally:
         bar.close()
         writer.close()
+
+
+def _cycle(dataloader: torch.utils.data.DataLoader, resume_from: Path | None) -> Iterator[dict]:
+    """LeRobot's ``cycle`` over the batches, made so that a resumed run draws the noise of the uninterrupted one.
+
+    Each new iterator draws the DataLoader's base seed from torch's RNG. A fresh run drew its first before step 1;
+    a resumed run draws it at the checkpoint's RNG state, which shifts every later diffusion timestep and noise (and
+    ACT's dropout and latent samples). So a resumed run makes its first iterator, then restores that state.
+    """
+    from lerobot.common.train_utils import TRAINING_STATE_DIR
+    from lerobot.utils.random_utils import load_rng_state
+
+    iterator = iter(dataloader)
+    if resume_from is not None:
+        load_rng_state(resume_from / TRAINING_STATE_DIR)
+    while True:
+        try:
+            yield next(iterator)
+        except StopIteration:
+            iterator = iter(dataloader)
 
 
 class _ItemCache(torch.utils.data.Dataset):
@@ -638,3 +637,47 @@ def _save_training_checkpoint(
 
 def _read_json(path: Path) -> dict:
     return json.loads(path.read_text())
+
+
+def training_run(
+    cfg: PolicyPreset, seed: int, steps: int | None, out_dir: Path, resume: bool, overwrite: bool
+) -> tuple[PolicyPreset, int, Path, Path | None]:
+    """Check a pretraining run's output folders before any work, and settle what it trains.
+
+    :param cfg: the requested preset; a resumed run keeps the one its checkpoint recorded (:data:`RUN_FILE`).
+    :param seed: the requested seed; likewise replaced by the recorded one when resuming.
+    :param steps: total optimizer steps (``None``: the preset's).
+    :param out_dir: the checkpoint folder to write.
+    :param resume: continue from the newest training checkpoint if there is one (a fresh start otherwise).
+    :param overwrite: allow replacing ``out_dir`` and discarding earlier training checkpoints.
+    :return: preset, seed, training folder, and the checkpoint to resume from (``None``: a fresh start, any earlier
+        checkpoints removed).
+    :raises ValueError: on bad ``steps``, or fewer than the checkpoint has done.
+    :raises FileExistsError: if ``out_dir`` exists without ``overwrite``, or checkpoints of an earlier run exist
+        and neither ``resume`` nor ``overwrite`` is set.
+    """
+    if steps is not None and (isinstance(steps, bool) or not isinstance(steps, int) or steps < 1):
+        raise ValueError(f"steps must be an integer >= 1, got {steps!r}")
+    if out_dir.exists() and not overwrite:
+        raise FileExistsError(f"{out_dir} already exists; pass overwrite=True to replace it")
+    check_replaceable(out_dir)  # before the work: --overwrite replaces a checkpoint, nothing else
+    train_dir = training_dir(out_dir)
+    last = train_dir / "checkpoints" / "last"
+    if resume and not last.exists():
+        logger.info("no training checkpoint at %s to resume: training from scratch", last)
+        resume = False
+    if resume:  # the interrupted run's hyperparameters and seed; only the total step count may change
+        run = _read_json(last / "training_state" / RUN_FILE)
+        cfg, seed = type(cfg).from_record(run["preset"]), run["seed"]
+        done = _read_json(last / "training_state" / "training_step.json")["step"]  # LeRobot's TRAINING_STEP
+        if steps is not None and steps < done:
+            raise ValueError(f"the checkpoint {last} is already at {done} steps: resume with steps >= {done} "
+                             f"(got {steps}), or start over (resume=False, overwrite=True)")
+    if not resume and (train_dir / "checkpoints").exists():
+        if not overwrite:
+            raise FileExistsError(
+                f"{train_dir} holds checkpoints of an earlier run; pass resume=True to continue it "
+                "or overwrite=True to start over"
+            )
+        shutil.rmtree(train_dir / "checkpoints")
+    return (replace(cfg, steps=steps) if steps is not None else cfg), seed, train_dir, last if resume else None

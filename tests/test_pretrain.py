@@ -21,7 +21,8 @@ from lerobot.policies.factory import make_pre_post_processors
 from pacact_envs.recording import record_dataset
 from safetensors.torch import load_file
 
-from pacact_sb3.diffusion import get_diffusion_preset
+from pacact_sb3.cli import main
+from pacact_sb3.diffusion import diffusion_available, get_diffusion_preset
 from pacact_sb3.lerobot_bridge import (
     env_kwargs_from_features,
     load_act_checkpoint,
@@ -156,6 +157,24 @@ def test_an_unknown_scheduler_is_refused_by_name(state_dataset, tmp_path):
         get_preset(replace(preset, scheduler={"type": "cosine_decay_with_warmup", "peak": 1e-4}))
     with pytest.raises(ValueError, match="learning-rate schedule"):
         replace(PRESETS["tiny"], scheduler={"type": "diffuser"}).lerobot_train_flags()
+
+
+@pytest.mark.skipif(not diffusion_available(), reason="LeRobot's diffusion extra (diffusers) is not installed")
+def test_diffusion_pretraining_resumes_and_overwrites_as_act_does(state_dataset, tmp_path, capsys):
+    """`pacact pretrain --policy diffusion` takes --resume and --overwrite as the ACT trainer does, and a run resumed
+    after 2 of 4 steps ends with the weights of the uninterrupted run."""
+    flags = ["pretrain", "--policy", "diffusion", "--preset", "tiny", "--dataset", str(state_dataset)]
+    whole, resumed = tmp_path / "whole", tmp_path / "resumed"
+    assert main([*flags, "--out", str(whole), "--steps", "4"]) == 0
+    assert main([*flags, "--out", str(resumed), "--steps", "2"]) == 0
+    assert main([*flags, "--out", str(resumed), "--steps", "4", "--resume"]) == 2
+    assert "already exists" in capsys.readouterr().err
+    assert main([*flags, "--out", str(resumed), "--steps", "4", "--resume", "--overwrite", "--seed", "5"]) == 0
+    assert _training_step(resumed) == 4 and json.loads((resumed / "pretrain_info.json").read_text())["steps"] == 4
+    a, b = load_file(whole / "model.safetensors"), load_file(resumed / "model.safetensors")
+    assert all(torch.equal(a[k], b[k]) for k in a)  # the recorded seed, data order and noise stream went on
+    assert main([*flags, "--out", str(resumed), "--steps", "2", "--overwrite"]) == 0  # a fresh start
+    assert _training_step(resumed) == 2
 
 
 def test_resume_without_checkpoint_starts_from_scratch(state_dataset, tmp_path):
