@@ -213,7 +213,9 @@ def write_success(rows: dict[str, dict], report: Path, budget: Budget, stages: S
     (report / "success.md").write_text(
         f"# Success across policies (budget {budget.name})\n\n{header}" + "\n".join(lines) +
         f"\n\n{sorted(episodes)} deterministic test episodes per task (seeds {list(budget.eval_seeds)}); PAC-ACT: "
-        f"mean ± std of the final models of seeds {list(budget.train_seeds)}. π0.5 left out (needs a ~44 GB GPU)."
+        f"mean ± std of the final models of seeds {list(budget.train_seeds)}; Diffusion Policy: the final model of one "
+        "training run per task, a single draw of a figure that can vary widely between runs. π0.5 left out (needs a "
+        "~44 GB GPU)."
         + (f" Diffusion Policy: {missing}." if missing else "") + (f"\n\n{note}" if note else "")
         + "\n\n![success](success.png)\n")
     return report
