@@ -25,7 +25,7 @@ from .lerobot_bridge import (
     rendering_settings,
     save_act_checkpoint,
 )
-from .pretrain import PolicyPreset, _train, preset_by_name, training_run
+from .pretrain import PolicyPreset, _train, check_resume_inputs, preset_by_name, training_run
 
 if TYPE_CHECKING:
     from lerobot.policies.diffusion.configuration_diffusion import DiffusionConfig
@@ -168,6 +168,7 @@ def pretrain_diffusion(
     :return: ``out_dir``.
     :raises ImportError: without the ``diffusers`` package.
     :raises FileExistsError: as :func:`~.pretrain.training_run` (``out_dir`` exists without ``overwrite``, ...).
+    :raises ValueError: when resuming on a dataset whose policy inputs differ from the interrupted run's.
     """
     if not diffusion_available():
         raise ImportError(MISSING_EXTRA)
@@ -177,19 +178,20 @@ def pretrain_diffusion(
     from lerobot.policies.factory import make_policy, make_pre_post_processors
     from lerobot.utils.random_utils import set_seed
 
-    dataset_root, out_dir = Path(dataset_root).absolute(), Path(out_dir).absolute()
+    dataset_root, out_dir = Path(dataset_root).expanduser().absolute(), Path(out_dir).expanduser().absolute()
     check_dataset_folder(dataset_root)
     cfg, seed, train_dir, resume_from = training_run(get_diffusion_preset(preset), seed, steps, out_dir, resume,
                                                      overwrite)
     repo_id = repo_id or f"local/{dataset_root.name}"
     meta = LeRobotDatasetMetadata(repo_id, root=dataset_root)
+    inputs, outputs = policy_features_from_dataset(meta.features, images=cfg.images,
+                                                   environment_state=cfg.environment_state)
     if resume_from is not None:
         policy = DiffusionPolicy.from_pretrained(resume_from / "pretrained_model", local_files_only=True)
         config = policy.config
+        check_resume_inputs(config.input_features, inputs)
         pre, post = make_pre_post_processors(config, pretrained_path=str(resume_from / "pretrained_model"))
     else:
-        inputs, outputs = policy_features_from_dataset(meta.features, images=cfg.images,
-                                                       environment_state=cfg.environment_state)
         set_seed(seed)
         config = cfg.diffusion_config(inputs, outputs, device=device)
         policy = make_policy(config, ds_meta=meta)

@@ -390,8 +390,8 @@ def pretrain(
     :param num_threads: torch CPU threads (default: torch's, one per core).
     :param progress: show a tqdm progress bar.
     :return: ``out_dir``.
-    :raises ValueError: on an unknown preset or ``ACTConfig`` override, bad ``steps``, or a dataset that does not
-        match ``env_id``.
+    :raises ValueError: on an unknown preset or ``ACTConfig`` override, bad ``steps``, a dataset that does not
+        match ``env_id``, or a resume on a dataset whose policy inputs differ from the interrupted run's.
     :raises FileNotFoundError: if ``dataset_root`` is not a LeRobot dataset.
     :raises FileExistsError: if ``out_dir`` exists (without ``overwrite``), or training checkpoints exist
         and neither ``resume`` nor ``overwrite`` is set.
@@ -421,11 +421,7 @@ def pretrain(
     if resume_from is not None:
         policy, preprocessor, postprocessor = load_act_checkpoint(resume_from / "pretrained_model", device=device)
         config = policy.config
-        if set(config.input_features) != set(input_features):
-            raise ValueError(
-                f"the checkpoint was trained on {sorted(config.input_features)}, this dataset gives "
-                f"{sorted(input_features)}: resume on the dataset of the interrupted run"
-            )
+        check_resume_inputs(config.input_features, input_features)
     else:
         from lerobot.policies.factory import make_policy, make_pre_post_processors
         from lerobot.utils.random_utils import set_seed
@@ -637,6 +633,22 @@ def _save_training_checkpoint(
 
 def _read_json(path: Path) -> dict:
     return json.loads(path.read_text())
+
+
+def check_resume_inputs(trained: dict, given: dict) -> None:
+    """Refuse to resume a run on a dataset whose policy inputs (names or shapes) differ from the interrupted run's.
+
+    :param trained: the checkpoint's ``config.input_features``.
+    :param given: the inputs this dataset gives (:func:`.lerobot_bridge.policy_features_from_dataset`).
+    :raises ValueError: naming both sets of inputs.
+    """
+    shapes = {name: tuple(feature.shape) for name, feature in trained.items()}
+    if shapes != {name: tuple(feature.shape) for name, feature in given.items()}:
+        described = {name: tuple(feature.shape) for name, feature in sorted(given.items())}
+        raise ValueError(
+            f"the checkpoint was trained on inputs {dict(sorted(shapes.items()))}, this dataset gives {described}: "
+            "resume on the dataset of the interrupted run"
+        )
 
 
 def training_run(

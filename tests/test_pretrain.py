@@ -22,7 +22,7 @@ from pacact_envs.recording import record_dataset
 from safetensors.torch import load_file
 
 from pacact_sb3.cli import main
-from pacact_sb3.diffusion import diffusion_available, get_diffusion_preset
+from pacact_sb3.diffusion import diffusion_available, get_diffusion_preset, pretrain_diffusion
 from pacact_sb3.lerobot_bridge import (
     env_kwargs_from_features,
     load_act_checkpoint,
@@ -175,6 +175,26 @@ def test_diffusion_pretraining_resumes_and_overwrites_as_act_does(state_dataset,
     assert all(torch.equal(a[k], b[k]) for k in a)  # the recorded seed, data order and noise stream went on
     assert main([*flags, "--out", str(resumed), "--steps", "2", "--overwrite"]) == 0  # a fresh start
     assert _training_step(resumed) == 2
+
+
+@pytest.fixture(scope="module")
+def progress_state_dataset(tmp_path_factory):
+    root = tmp_path_factory.mktemp("data") / "progress"
+    record_dataset(ENV_ID, 1, root, cameras=(), environment_state=True, progress_state=True)
+    return root
+
+
+@pytest.mark.parametrize("policy", ["act", "diffusion"])
+def test_resume_on_a_dataset_with_other_inputs_is_refused(policy, state_dataset, progress_state_dataset, tmp_path):
+    """Resuming on a dataset whose environment state is longer names both inputs and keeps the interrupted run's
+    checkpoint."""
+    train = pretrain if policy == "act" else pretrain_diffusion
+    out = tmp_path / policy
+    train(state_dataset, out, preset="tiny", steps=1, progress=False)
+    shutil.rmtree(out)  # interrupted before its final checkpoint
+    with pytest.raises(ValueError, match=r"environment_state': \(\d+,\).*resume on the dataset"):
+        train(progress_state_dataset, out, preset="tiny", steps=2, resume=True, progress=False)
+    assert _training_step(out) == 1 and not out.exists()
 
 
 def test_resume_without_checkpoint_starts_from_scratch(state_dataset, tmp_path):
