@@ -246,6 +246,7 @@ def _killed_when(command: list[str], ready, cwd: Path, timeout: float = 240.0) -
 
 
 def test_collection_killed_leaves_no_dataset_that_looks_complete(tmp_path):
+    """A killed collection leaves no dataset, and the next collection of that root removes its staging folder."""
     root = tmp_path / "dataset"
     code = ("from pacact_sb3.cli import main; "
             f"main(['collect', '--env', '{ENV_ID}', '--episodes', '200', '--root', '{root}', '--cameras'])")
@@ -254,8 +255,12 @@ def test_collection_killed_leaves_no_dataset_that_looks_complete(tmp_path):
 
     _killed_when([code], writing, tmp_path)
     assert not root.exists()
+    (live := tmp_path / "dataset.partial-live").mkdir()  # another recording of the same root, still running
+    (live / "owner.pid").write_text(str(os.getpid()))
     main(["collect", "--env", ENV_ID, "--episodes", "1", "--root", str(root), "--cameras"])
     assert (root / "meta" / "info.json").is_file()
+    # The killed run's staging folder is gone, the live one's is not.
+    assert [p.name for p in tmp_path.glob("dataset.partial-*")] == ["dataset.partial-live"]
 
 
 def test_pretrain_and_train_killed_resume(conf, tmp_path):

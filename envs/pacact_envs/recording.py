@@ -101,6 +101,18 @@ def _check_root(root: Path, overwrite: bool) -> None:
         )
 
 
+STAGING_OWNER = "owner.pid"  # in a staging folder: the process recording into it
+
+
+def _remove_stale_staging(root: Path) -> None:
+    """Delete the staging folders that killed recordings of ``root`` left (their owner process is gone)."""
+    for staging in root.parent.glob(f"{root.name}.partial-*"):
+        try:
+            os.kill(int((staging / STAGING_OWNER).read_text()), 0)
+        except (OSError, ValueError):  # no owner file, or no such process
+            shutil.rmtree(staging, ignore_errors=True)
+
+
 def record_dataset(
     env_id: str,
     episodes: int,
@@ -203,7 +215,9 @@ def record_dataset(
         root.parent.mkdir(parents=True, exist_ok=True)
         # A fresh sibling folder per run (same filesystem, so the final rename is atomic); LeRobot wants to
         # create the dataset folder itself, hence the dataset lives one level below.
+        _remove_stale_staging(root)
         staging = Path(tempfile.mkdtemp(prefix=f"{root.name}.partial-", dir=root.parent))
+        (staging / STAGING_OWNER).write_text(str(os.getpid()))
         dataset = LeRobotDataset.create(
             repo_id=repo_id,
             fps=fps,
