@@ -3,8 +3,9 @@
 The same one-process ``lerobot-train`` loop as :mod:`pacact_sb3.pretrain` (``make_policy``, the dataset's
 statistics, the policy's optimizer preset, ``EpisodeAwareSampler``, LeRobot's training-state files), on the same
 datasets; the checkpoint is a standard LeRobot folder that ``pacact eval`` runs with the rollout code of ACT
-(:class:`~pacact_sb3.evaluation.runners.LeRobotDiffusionRunner`). LeRobot's cosine LR schedule is not applied
-(the ACT loop has none): the learning rate is constant.
+(:class:`~pacact_sb3.evaluation.runners.LeRobotDiffusionRunner`). Every preset but ``tiny`` uses LeRobot's
+Diffusion schedule (cosine decay after 500 warm-up steps): at a constant rate the final model's success is one draw
+from a wide spread.
 
 Needs LeRobot's ``diffusion`` extra (the ``diffusers`` package, for the DDPM/DDIM noise schedulers).
 """
@@ -107,13 +108,15 @@ DIFFUSION_PRESETS: dict[str, DiffusionPreset] = {
                              num_workers=4, log_freq=200, save_freq=20_000,
                              scheduler={"type": "diffuser", "name": "cosine", "num_warmup_steps": 500}),
     # 2 CPU cores: state-only inputs (as the cpu ACT preset), a small U-Net (64-128-256, 4.0M parameters) and DDIM
-    # with 10 denoising steps at inference. 9,000 steps (~30 min on one core): at 3,000 the test success was 55.3% on
-    # Contour and 9.3% on Square, at 9,000 89.3% and 18.0% (results/README.md, "success/"); ~50 ms per decision.
-    # A constant lr 1e-4, unlike LeRobot's preset: the figures were measured so, before presets had a schedule.
+    # with 10 denoising steps at inference; 9,000 steps (~40 min on one core), ~50 ms per decision. LeRobot's cosine
+    # schedule: at a constant lr 1e-4 Contour's final model scored 12-96% on the validation episodes from one
+    # 500-step stretch to the next; with the schedule 98% and 86% (seeds 0, 1). results/reproduce/success/
+    # diffusion_policy/MetalTouch-Contour-v0/noise_stream/.
     "cpu": DiffusionPreset(name="cpu", images=False, environment_state=True, steps=9_000,
                            policy={**_DIFFUSION, "down_dims": (64, 128, 256), "diffusion_step_embed_dim": 32,
                                    "noise_scheduler_type": "DDIM", "num_inference_steps": 10},
-                           cache_items=True, log_freq=50, save_freq=500),
+                           cache_items=True, log_freq=50, save_freq=500,
+                           scheduler={"type": "diffuser", "name": "cosine", "num_warmup_steps": 500}),
     # Tests: a few steps of a tiny U-Net.
     "tiny": DiffusionPreset(name="tiny", images=False, environment_state=True, steps=2,
                             policy={**_DIFFUSION, "horizon": 8, "n_action_steps": 4, "down_dims": (16, 32),

@@ -300,6 +300,7 @@ def test_diffusion_presets_are_overrides_of_lerobots_config():
         get_diffusion_preset(cpu.with_policy(horizn=32))
     paper = get_diffusion_preset("paper")
     assert paper.scheduler_config() == paper.diffusion_config({}, {}).get_scheduler_preset()  # lerobot-train's
+    assert cpu.scheduler_config() == paper.scheduler_config()  # a constant rate left the final model to chance
 
 
 def test_a_checkpoint_of_the_earlier_flat_preset_layout_resumes_with_the_same_act_config():
