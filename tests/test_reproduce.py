@@ -6,6 +6,7 @@ import shutil
 import subprocess
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -178,6 +179,12 @@ def test_paper_budget_is_the_papers_scale():
     assert paper.scaling_demonstrations == (50, 100, 200, 400, 800) and paper.latency_image_size == 512
     for name in ("cpu", "tiny"):
         get_budget(name)
+    cpu = get_budget("cpu")
+    square = demo_config(cpu, "SquareAssembly-v0")  # a per-task validation schedule reaches the demo
+    assert (square.validation_freq, square.validation_episodes) == cpu.task_validation["SquareAssembly-v0"]
+    assert demo_config(cpu, CONTOUR).validation_freq == cpu.validation_freq
+    with pytest.raises(ValueError, match="must be >= 1"):
+        replace(cpu, task_validation={CONTOUR: (0, 30)}).validate()
     with pytest.raises(ValueError, match="unknown budget"):
         get_budget("gpu")
     with pytest.raises(ValueError, match="unknown experiment"):

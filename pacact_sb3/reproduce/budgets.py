@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 from ..diffusion import DiffusionPreset, get_diffusion_preset
 from ..metrics import PAPER_SEEDS
@@ -31,6 +31,7 @@ class Budget:
     :param eval_max_steps: step limit of test and validation episodes (None: the env's, Metal Touch 600).
     :param validation_freq: chunk steps between validation evaluations.
     :param validation_episodes: episodes per validation evaluation (seed 1000).
+    :param task_validation: per task, ``(validation_freq, validation_episodes)`` instead of the two above.
     :param checkpoint_freq: chunk steps between resumable PAC-ACT checkpoints.
     :param parallel_seeds: train the seeds of a variant at once (one process each).
     :param latency_preset: ACT architecture of the latency experiment (random weights after one BC step).
@@ -87,10 +88,15 @@ class Budget:
     smoothing: int = 10
     sparse_beta1: tuple[float, ...] = (3.0, 0.0)
     sparse_seeds: tuple[int, ...] = (42,)
+    task_validation: Mapping[str, tuple[int, int]] = field(default_factory=dict)
 
     def preset(self, env_id: str) -> PretrainPreset:
         """The ACT pretrain preset of ``env_id``."""
         return get_preset(self.pretrain_presets[env_id])
+
+    def validation(self, env_id: str) -> tuple[int, int]:
+        """``(validation_freq, validation_episodes)`` of the PAC-ACT runs on ``env_id``."""
+        return self.task_validation.get(env_id, (self.validation_freq, self.validation_episodes))
 
     def validate(self) -> Budget:
         """Check that every named preset and packaged file exists and the sizes make sense; return self.
@@ -110,7 +116,8 @@ class Budget:
         if not get_preset(self.ablation_preset).policy_value("use_vae"):
             raise ValueError(f"budget {self.name}: the ablation preset needs use_vae=True (CVAE-retained actor)")
         if min(self.eval_episodes, self.validation_episodes, self.validation_freq, self.latency_decisions,
-               self.final_window, self.smoothing, *self.scaling_demonstrations) < 1:
+               self.final_window, self.smoothing, *self.scaling_demonstrations,
+               *(n for pair in self.task_validation.values() for n in pair)) < 1:
             raise ValueError(f"budget {self.name}: episode counts, frequencies and windows must be >= 1")
         return self
 
@@ -181,6 +188,9 @@ CPU_BUDGET = Budget(
     ablation_validation_episodes=20,
     final_window=5,
     sparse_seeds=PAPER_SEEDS,  # a single seed's +3 points were within noise (results/README.md, sparse_reward/)
+    # Square's episodes are long (up to 500 steps of robosuite): 50 episodes every 1,000 chunks took ~2/3 of its
+    # PAC-ACT time; 30 every 6,000 is the schedule of its measured demo (results/SquareAssembly-v0/demo_c4/)
+    task_validation={SQUARE: (6000, 30)},
 )
 
 # The paper's scale (a GPU job): 800 demonstrations, ACT and Diffusion Policy 200k BC steps on two 512 px cameras,

@@ -121,11 +121,12 @@ def _window(history: np.ndarray, n: int, column: int = 1) -> float:
 # ------------------------------------------------------------------------------------------ 1 and 4: per task
 def demo_config(budget: Budget, env_id: str) -> DemoConfig:
     """The ``pacact demo`` settings of one task at this budget."""
+    validation_freq, validation_episodes = budget.validation(env_id)
     return DemoConfig(env_id=env_id, demonstrations=budget.demonstrations, pretrain_preset=budget.preset(env_id),
                       pretrain_steps=budget.pretrain_steps, pacact_timesteps=budget.pacact_timesteps,
                       pacact_seeds=budget.train_seeds, eval_episodes=budget.eval_episodes,
-                      eval_seeds=budget.eval_seeds, validation_freq=budget.validation_freq,
-                      validation_episodes=budget.validation_episodes, checkpoint_freq=budget.checkpoint_freq,
+                      eval_seeds=budget.eval_seeds, validation_freq=validation_freq,
+                      validation_episodes=validation_episodes, checkpoint_freq=budget.checkpoint_freq,
                       eval_max_steps=budget.eval_max_steps, parallel=budget.parallel_seeds)
 
 
