@@ -3,8 +3,11 @@
 
 from __future__ import annotations
 
+import fcntl
 import functools
 import json
+import os
+import tempfile
 import threading
 import time
 from collections.abc import Callable
@@ -30,7 +33,8 @@ class StageClock:
     A running stage's time so far is saved every ``interval`` seconds as ``"<stage> (interrupted)"``, so a run
     killed mid-stage (a session's end) keeps it; the attempt that finishes the stage adds it to its own, and the
     stage's entry is then the wall time of all its attempts. The files are replaced atomically, never left half
-    written.
+    written, and each write changes only this clock's entry under a file lock: processes that time other stages
+    into the same file (two ``pacact reproduce --env`` runs of one folder) keep each other's.
 
     :param path: the JSON file (read if it exists).
     :param interval: seconds between saves of a running stage's time.
@@ -66,23 +70,28 @@ class StageClock:
         finally:
             stop.set()
             saver.join()
-        self.seconds.pop(key, None)
-        self._save(name, elapsed())
-        self.commits[name] = code_commit()
-        _write(self.commits_path, self.commits)
+        self._save(name, elapsed(), drop=key)
+        self.commits = _update(self.commits_path, {name: code_commit()})
         return self.seconds[name]
 
-    def _save(self, key: str, seconds: float) -> None:
+    def _save(self, key: str, seconds: float, drop: str | None = None) -> None:
         with self._lock:
-            self.seconds[key] = seconds
-            _write(self.path, self.seconds)
+            self.seconds = _update(self.path, {key: seconds}, drop)
 
 
 def _read(path: Path) -> dict:
     return json.loads(path.read_text()) if path.exists() else {}
 
 
-def _write(path: Path, data: dict) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(json.dumps(data, indent=2))
-    tmp.replace(path)
+def _update(path: Path, changes: dict, drop: str | None = None) -> dict:
+    """Set ``changes`` (and remove ``drop``) in the JSON file ``path`` under an exclusive lock; return its content."""
+    with open(path.with_name(f".{path.name}.lock"), "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        data = _read(path)
+        data.pop(drop, None)
+        data.update(changes)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+        with os.fdopen(fd, "w") as f:
+            f.write(json.dumps(data, indent=2))
+        os.replace(tmp, path)
+    return data

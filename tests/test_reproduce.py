@@ -153,6 +153,16 @@ def test_stage_clock_counts_the_interrupted_attempts_of_a_stage(tmp_path):
     assert list(commits) == ["collect"] and len(commits["collect"]) == 40  # only the finished attempt's commit
 
 
+def test_stage_clocks_of_two_runs_keep_each_others_stages(tmp_path):
+    """Two runs timing other stages into one file (``reproduce --env`` lanes of one folder) lose none of them."""
+    path = tmp_path / "timings.json"
+    lane_a, lane_b = StageClock(path), StageClock(path)  # both opened before either wrote
+    lane_a.run("pretrain Contour", lambda: None)
+    lane_b.run("pretrain Square", lambda: None)
+    assert set(json.loads(path.read_text())) == {"pretrain Contour", "pretrain Square"}
+    assert set(json.loads((tmp_path / "timings_commits.json").read_text())) == {"pretrain Contour", "pretrain Square"}
+
+
 def test_scaling_seeds_option_adds_a_seed_and_keeps_the_finished_one(tiny_run, tmp_path, capsys):
     capsys.readouterr()
     assert main(["reproduce", "data_scaling", "--budget", "tiny", "--out", str(tiny_run / "run"),
