@@ -111,7 +111,8 @@ def _exit_with_parent(parent: int) -> None:
     threading.Thread(target=watch, daemon=True).start()
 
 
-def _pool(workers: int) -> ProcessPoolExecutor:
+def spawn_pool(workers: int) -> ProcessPoolExecutor:
+    """A pool of fresh (spawned) processes that end with this one (:func:`_exit_with_parent`)."""
     return ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
                                initializer=_exit_with_parent, initargs=(os.getpid(),))
 
@@ -131,7 +132,7 @@ def train_seeds(run_dirs: dict[int, Path], train_kwargs: dict, total: int, progr
     all of them."""
     from tqdm.auto import tqdm
 
-    with _pool(min(len(run_dirs), os.cpu_count() or 1)) as pool:
+    with spawn_pool(min(len(run_dirs), os.cpu_count() or 1)) as pool:
         futures = [pool.submit(_train_one, {**train_kwargs, "seed": seed}) for seed in run_dirs]
         with tqdm(total=total * len(run_dirs), desc="PAC-ACT (all seeds)", unit="chunk", disable=not progress) as bar:
             while not all(f.done() for f in futures):
@@ -296,7 +297,7 @@ def run_demo(out: str | Path = "runs/demo", config: DemoConfig | None = None, zo
                   if not (out / f"eval_{kind}_s{seed}.json").exists()]
         jobs = [(str(run_dirs[seed] / f"{kind}_model.zip"), f"PAC-ACT s{seed} {kind}", cfg.env_id,
                  list(cfg.eval_seeds), cfg.eval_episodes, cfg.eval_max_steps) for kind, seed in models]
-        with _pool(min(len(jobs), os.cpu_count() or 1)) if cfg.parallel else nullcontext() as pool:
+        with spawn_pool(min(len(jobs), os.cpu_count() or 1)) if cfg.parallel else nullcontext() as pool:
             results = pool.map(_evaluate_one, jobs) if pool else map(_evaluate_one, jobs)
             for (kind, seed), result in zip(models, results, strict=True):
                 (out / f"eval_{kind}_s{seed}.json").write_text(json.dumps(result))

@@ -168,8 +168,8 @@ def test_demo_quick_halves_the_contour_budget_and_refuses_timesteps_beside_it(ca
 
 PARENT_THAT_DIES = """
 import os, signal, sys, time
-from pacact_sb3.demo import _pool
-pool = _pool(2)
+from pacact_sb3.demo import spawn_pool
+pool = spawn_pool(2)
 futures = [pool.submit(time.sleep, 120) for _ in range(2)]
 time.sleep(2)  # the workers are up and sleeping
 print(" ".join(str(pid) for pid in pool._processes), flush=True)

@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import multiprocessing
 import time
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
 import pacact_envs  # noqa: F401  (registers the env ids)
 
+from ..demo import spawn_pool
 from ..lerobot_bridge import OBS_ENV_STATE, OBS_IMAGES_PREFIX
 from .budgets import CONTOUR
 
@@ -109,7 +108,7 @@ def measure_rows(folder: Path, rows: list[str], image_size: int, decisions: int,
     measured = {}
     for row in tqdm(rows, desc="latency", unit="policy", disable=not progress):
         if fresh_process:  # peak memory of this policy alone
-            with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn")) as pool:
+            with spawn_pool(1) as pool:
                 measured[row] = pool.submit(measure_row, row, str(folder), decisions).result()
         else:
             measured[row] = measure_row(row, str(folder), decisions)
