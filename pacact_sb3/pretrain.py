@@ -642,11 +642,11 @@ def check_resume_inputs(trained: dict, given: dict) -> None:
     :param given: the inputs this dataset gives (:func:`.lerobot_bridge.policy_features_from_dataset`).
     :raises ValueError: naming both sets of inputs.
     """
-    shapes = {name: tuple(feature.shape) for name, feature in trained.items()}
-    if shapes != {name: tuple(feature.shape) for name, feature in given.items()}:
-        described = {name: tuple(feature.shape) for name, feature in sorted(given.items())}
+    trained_shapes, given_shapes = ({name: tuple(f.shape) for name, f in sorted(inputs.items())}
+                                    for inputs in (trained, given))
+    if trained_shapes != given_shapes:
         raise ValueError(
-            f"the checkpoint was trained on inputs {dict(sorted(shapes.items()))}, this dataset gives {described}: "
+            f"the checkpoint was trained on inputs {trained_shapes}, this dataset gives {given_shapes}: "
             "resume on the dataset of the interrupted run"
         )
 
