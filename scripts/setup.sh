@@ -38,6 +38,16 @@ want=$(cat setup.cfg scripts/setup.sh | sha256sum | cut -d' ' -f1)
 if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$want" ]; then
   exit 0
 fi
+# A fresh .venv takes 7.1 GB (PyPI's CUDA build of torch); pip also holds the downloads while it runs.
+need_gib=10
+if [ ! -d .venv/lib/python3.12/site-packages/torch ]; then
+  free_gib=$(df -Pk . | awk 'NR==2 {print int($4 / 1048576)}')
+  if [ "$free_gib" -lt "$need_gib" ]; then
+    echo "setup: $free_gib GiB free on $(df -P . | awk 'NR==2 {print $6}'); installing .venv needs about $need_gib GiB" \
+      "(7.1 GB installed, most of it torch, plus pip's downloads). Free some space and rerun." >&2
+    exit 1
+  fi
+fi
 [ -x .venv/bin/python ] || "$(find_python312)" -m venv .venv
 # No wheel cache: the CUDA build of torch and its libraries would be stored twice (a CI run once stopped
 # on "No space left on device" during this install).
