@@ -66,6 +66,9 @@ def test_success_table_has_every_method(tiny_run):
     text = (tiny_run / "results" / "success" / "success.md").read_text()
     assert "Diffusion Policy" in text and "π0.5 left out" in text
     assert (tiny_run / "results" / "success" / "success.png").stat().st_size > 0
+    demo_report = tiny_run / "results" / "success" / "tasks" / CONTOUR  # the task's demo report, beside the table
+    assert json.loads((demo_report / "summary.json").read_text())["bc_success"] == row["ACT (BC)"]
+    assert (demo_report / "learning_curve.png").exists() and not (demo_report / "results.json").exists()
 
 
 def test_before_after_compares_bc_with_the_final_models(tiny_run):

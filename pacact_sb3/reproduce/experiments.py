@@ -8,6 +8,7 @@ before/after experiments share ``<out>/tasks/<env>/``, a ``pacact demo`` run fol
 from __future__ import annotations
 
 import json
+import shutil
 from dataclasses import replace
 from pathlib import Path
 
@@ -162,6 +163,9 @@ def success(budget: Budget, out: Path, envs: tuple[str, ...], progress: bool = T
         diffusion = _diffusion(stages, folder, env_id, budget, progress)
         rows[env_id] = success_row(summary, None if diffusion is None else _success(diffusion))
         _add_demo_stages(env_id, summary, demo_seconds, demo_commits)
+        # the demo's report beside the table (learning curve, tables); its per-episode lists stay in the run folder
+        shutil.copytree(folder / "report", out / "success" / "report" / "tasks" / env_id, dirs_exist_ok=True,
+                        ignore=shutil.ignore_patterns("results.json"))
     return write_success(rows, out / "success" / "report", budget, stages, demo_seconds,
                          upstream_commits=demo_commits)
 
