@@ -8,8 +8,9 @@ os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 # Public API, imported lazily (torch + SB3 + LeRobot take seconds). The env ids are the env package's:
 # `import pacact_envs` registers them (the library's modules that make envs by id import it).
-_LAZY = {"ChunkStepWrapper": ".wrappers", "ACTActorCriticPolicy": ".policies", "PACPPO": ".pac_ppo"}
-__all__ = ["ACTActorCriticPolicy", "ChunkStepWrapper", "PACPPO"]
+_LAZY = {"ChunkStepWrapper": ".wrappers", "ReplayFailedStarts": ".wrappers", "ACTActorCriticPolicy": ".policies",
+         "PACPPO": ".pac_ppo"}
+__all__ = ["ACTActorCriticPolicy", "ChunkStepWrapper", "PACPPO", "ReplayFailedStarts"]
 
 
 def __getattr__(name: str):

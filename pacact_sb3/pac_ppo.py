@@ -83,6 +83,7 @@ class RolloutStats:
         self.env_rewards: list[float] = []
         self.traces: list[list[float]] = [[] for _ in range(n_envs)]
         self.finished: list[np.ndarray] = []
+        self.replays: list[tuple[bool, bool]] = []  # per ended episode under ReplayFailedStarts: replayed, success
         self.baseline_s = 0.0
         self.cut_short_count = 0
         self.start = time.perf_counter()
@@ -96,9 +97,17 @@ class RolloutStats:
             if dones[i]:
                 self.finished.append(np.asarray(self.traces[i]))
                 self.traces[i] = []
+                if "replayed_start" in info:
+                    self.replays.append((bool(info["replayed_start"]), bool(info.get("is_success", False))))
 
     def record(self, logger) -> None:
         logger.record("rollout/cut_short_chunks", self.cut_short_count)
+        if self.replays:  # ReplayFailedStarts: the share of episodes from a replayed start, and each kind's success
+            replayed, success = np.array(self.replays).T
+            logger.record("rollout/replayed_share", float(replayed.mean()))
+            for name, kind in (("replayed", replayed), ("fresh", ~replayed)):
+                if kind.any():
+                    logger.record(f"rollout/{name}_start_success", float(success[kind].mean()))
         if self.distances:  # d = ‖μ_θ − μ_base‖² per chunk, both units, whichever the penalty uses
             logger.record("rollout/baseline_d_env", float(np.mean([d for d, _ in self.distances])))
             logger.record("rollout/baseline_d_normalized", float(np.mean([d for _, d in self.distances])))

@@ -1,4 +1,5 @@
-"""ChunkStepWrapper: the paper's chunk-level MDP (Sec. "Chunk-level MDP Adaptation").
+"""ChunkStepWrapper: the paper's chunk-level MDP (Sec. "Chunk-level MDP Adaptation"); ReplayFailedStarts: a
+training option of this project, not from the paper (replaying the start states the policy failed).
 
 One wrapper step executes a c-step action chunk and returns R_τ = Σ r, for any gymnasium env with a 1-D Box
 action space. The baseline penalty of Eq. (9) is not applied here: it needs the policy mean μ_θ(s), which only
@@ -76,3 +77,58 @@ class ChunkStepWrapper(gym.Wrapper):
         if force_torques:
             info["force_torques"] = np.stack(force_torques)
         return obs, env_reward, terminated, truncated, info
+
+
+class ReplayFailedStarts(gym.Wrapper):
+    """Starts a share of the training episodes again from start states the policy failed (not from the paper).
+
+    Every episode is reset with an explicit seed, so that a start state is its seed: an episode that ends
+    (terminated or truncated) without ``info["is_success"]`` puts its seed in a buffer, and an unseeded reset
+    takes a seed from that buffer with probability ``replay_prob`` (removing it: it returns if it fails again),
+    otherwise a fresh one. A reset with a seed (an evaluation's, SB3's first) runs that seed and seeds the draws.
+    A prioritised level replay without scores (Jiang et al., 2021): the RL hears more often from the states where
+    the deterministic policy fails, which are ~16% of Square's starts (``results/SquareAssembly-v0/c4_4.8e4/``).
+    The buffer is not saved with the model: a resumed run starts it empty.
+
+    Put it inside :class:`ChunkStepWrapper` (listed before it in a zoo ``env_wrapper``): it reads each step's
+    ``is_success``. ``reset``'s info and the info of an episode's last step say ``replayed_start`` (PACPPO logs
+    ``rollout/replayed_share`` and the success of replayed and fresh starts from it).
+
+    :param env: an env whose ``reset(seed=s)`` always gives the same start state.
+    :param replay_prob: probability that an unseeded reset replays a failed start (when the buffer has one).
+    :param buffer_size: the most recent failed starts kept.
+    """
+
+    def __init__(self, env: gym.Env, replay_prob: float = 0.5, buffer_size: int = 256) -> None:
+        super().__init__(env)
+        if not 0.0 <= replay_prob <= 1.0:
+            raise ValueError(f"ReplayFailedStarts replay_prob must be in [0, 1], got {replay_prob}")
+        if buffer_size < 1:
+            raise ValueError(f"ReplayFailedStarts buffer_size must be >= 1, got {buffer_size}")
+        self.replay_prob, self.buffer_size = replay_prob, buffer_size
+        self.failed_seeds: list[int] = []
+        self._draws = np.random.default_rng()
+        self._seed: int | None = None
+        self._replayed = False
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[Any, dict]:
+        replayed = False
+        if seed is not None:
+            self._draws = np.random.default_rng(seed)
+        elif self.failed_seeds and self._draws.random() < self.replay_prob:
+            seed = self.failed_seeds.pop(int(self._draws.integers(len(self.failed_seeds))))
+            replayed = True
+        else:
+            seed = int(self._draws.integers(2**31))
+        self._seed, self._replayed = seed, replayed
+        obs, info = self.env.reset(seed=seed, options=options)
+        return obs, {**info, "replayed_start": replayed}
+
+    def step(self, action: Any) -> tuple[Any, float, bool, bool, dict]:
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        if terminated or truncated:
+            if not info.get("is_success", False) and self._seed is not None:
+                self.failed_seeds = [*self.failed_seeds, self._seed][-self.buffer_size:]
+            self._seed = None  # one entry per episode, even if stepped past its end
+            info = {**info, "replayed_start": self._replayed}
+        return obs, reward, terminated, truncated, info
