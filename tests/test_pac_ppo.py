@@ -16,7 +16,7 @@ from stable_baselines3.common.logger import configure
 from stable_baselines3.common.save_util import load_from_zip_file, save_to_zip_file
 from tiny_act import STATE_ONLY, make_tiny_checkpoint
 
-from pacact_sb3 import PACPPO, ChunkStepWrapper
+from pacact_sb3 import PACPPO, ChunkStepWrapper, ReplayFailedStarts
 from pacact_sb3.lerobot_bridge import load_act_checkpoint, observation_to_batch
 from pacact_sb3.pac_ppo import kl_k3
 
@@ -95,6 +95,14 @@ def test_learn_on_metal_touch_logs(state_ckpt, tmp_path):
                 "rollout/force_max_peak_force", "rollout/baseline_time_share"):
         assert key in header, key
     assert list(tmp_path.glob("events.out.tfevents*"))
+
+
+def test_rollout_logs_the_replayed_starts(state_ckpt):
+    venv = make_vec_env(ENV_ID, n_envs=2, seed=0, env_kwargs={**STATE_ONLY, "max_episode_steps": 16},
+                        wrapper_class=lambda env: ChunkStepWrapper(ReplayFailedStarts(env, replay_prob=1.0), 8))
+    logged = _collect(_model(state_ckpt, venv))  # 16 chunks of 8 steps per env: 8 failed 16-step episodes each
+    assert logged["rollout/replayed_share"] == pytest.approx(7 / 8)  # all but each env's first start are replays
+    assert logged["rollout/replayed_start_success"] == 0.0 and logged["rollout/fresh_start_success"] == 0.0
 
 
 def test_critic_warmup_freezes_actor_then_releases_it(state_ckpt):

@@ -1,5 +1,5 @@
 """ChunkStepWrapper: R_τ, early stop, aggregated info, no inner rendering (the chunk MDP; Eq. (9)'s baseline
-penalty is PACPPO's, tests/test_pac_ppo.py)."""
+penalty is PACPPO's, tests/test_pac_ppo.py). ReplayFailedStarts: which start states come back."""
 
 import gymnasium as gym
 import numpy as np
@@ -9,7 +9,7 @@ import torch
 from gymnasium import spaces
 from tiny_act import STATE_ONLY
 
-from pacact_sb3 import ChunkStepWrapper
+from pacact_sb3 import ChunkStepWrapper, ReplayFailedStarts
 
 # One thread: on a shared 2-core machine, 2 OpenMP threads competing with other jobs ran ~30x slower.
 torch.set_num_threads(1)
@@ -73,3 +73,46 @@ def test_old_chunk_size_keyword_is_c_with_a_deprecation_warning():
     with pytest.warns(DeprecationWarning, match="n_action_steps"):
         env = ChunkStepWrapper(CountingEnv(), chunk_size=3)
     assert env.n_action_steps == 3 and env.action_space.shape == (6,)
+
+
+def _first_obs_equal(a: dict, b: dict) -> bool:
+    return all(np.array_equal(a[k], b[k]) for k in a)
+
+
+def test_replay_failed_starts_restarts_a_failed_square_start_once():
+    square = dict(cameras=(), environment_state=True, max_episode_steps=3)
+    env = ReplayFailedStarts(gym.make("SquareAssembly-v0", **square), replay_prob=1.0)
+    plain = gym.make("SquareAssembly-v0", **square)
+    first, info = env.reset(seed=7)
+    assert not info["replayed_start"] and _first_obs_equal(first, plain.reset(seed=7)[0])  # a given seed runs as is
+    for _ in range(3):
+        *_, truncated, info = env.step(np.zeros(7))
+    assert truncated and not info["is_success"] and info["replayed_start"] is False and env.failed_seeds == [7]
+    replay, info = env.reset()  # the buffer holds the failed start: replay_prob 1 takes it
+    assert info["replayed_start"] and _first_obs_equal(replay, first) and env.failed_seeds == []
+    fresh, info = env.reset()  # taken out when replayed: a fresh start
+    assert not info["replayed_start"] and not _first_obs_equal(fresh, first)
+    env.close(), plain.close()
+
+
+class SucceedingEnv(CountingEnv):
+    """CountingEnv whose episodes succeed when ``succeed`` is set."""
+
+    succeed = False
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = super().step(action)
+        return obs, reward, terminated, truncated, {**info, "is_success": self.succeed and terminated}
+
+
+def test_replay_failed_starts_keeps_only_failures_and_the_newest():
+    env = ReplayFailedStarts(SucceedingEnv(end=1), replay_prob=0.0, buffer_size=2)
+    env.reset(seed=0)
+    for succeed in (False, True, False, False):
+        env.unwrapped.succeed = succeed
+        env.step(np.zeros(2))
+        env.step(np.zeros(2))  # past the end: still one entry per episode
+        env.reset()
+    assert len(env.failed_seeds) == 2 and env.failed_seeds[0] != 0  # the first failure was pushed out
+    with pytest.raises(ValueError, match="replay_prob"):
+        ReplayFailedStarts(CountingEnv(), replay_prob=1.5)
