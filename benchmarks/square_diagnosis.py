@@ -9,7 +9,8 @@ where the failed episodes that lifted the nut let go of it (distance and yaw to 
 ``rl-mechanism LOGS C``: per PAC-ACT run of a ``pacact train`` log folder, the episodes it saw (c control steps per
 chunk) and its critic's explained variance, approx KL and stochastic rollout success, from the tensorboard logs
 (``--until N``: the first N chunk steps, to compare runs at one budget; ``--kl``: also how far each update moves the
-policy and how far it is from the BC). ``stages EVAL...``: where each evaluation's failed episodes stopped (the last
+policy and how far it is from the BC; with ``ReplayFailedStarts``, the replayed share and success per quarter).
+``stages EVAL...``: where each evaluation's failed episodes stopped (the last
 progress stage they reached), from the JSON a test evaluation wrote (``pacact eval``'s ``results.json`` or ``pacact
 demo``'s ``eval_*.json``), no episode rerun. ``overlap EVAL...``: whether evaluations on the same test episodes fail
 the same ones: episodes failed by k of them against what independent failures at each one's rate would give::
@@ -184,6 +185,10 @@ def rl_mechanism(logs: str, chunk: int, until: int | None = None, kl: bool = Fal
                   f"{scalars['train/clip_fraction'].mean():.3f}")
             if "rollout/baseline_d_normalized" in scalars:  # Eq. (9)'s d = ‖μ_θ − μ_base‖², normalised units
                 print(f"  distance to the BC d per quarter {per_quarter(scalars['rollout/baseline_d_normalized'])}")
+        if "rollout/replayed_share" in scalars:  # ReplayFailedStarts: means over the rollouts that logged each
+            print(f"  replayed starts' share per quarter {per_quarter(scalars['rollout/replayed_share'])}, success of "
+                  f"replayed / fresh starts per quarter {per_quarter(scalars['rollout/replayed_start_success'])} | "
+                  f"{per_quarter(scalars['rollout/fresh_start_success'])}")
 
 
 def stages(paths: list[str]) -> None:
