@@ -13,7 +13,8 @@ policy and how far it is from the BC; with ``ReplayFailedStarts``, the replayed 
 ``stages EVAL...``: where each evaluation's failed episodes stopped (the last
 progress stage they reached), from the JSON a test evaluation wrote (``pacact eval``'s ``results.json`` or ``pacact
 demo``'s ``eval_*.json``), no episode rerun. ``overlap EVAL...``: whether evaluations on the same test episodes fail
-the same ones: episodes failed by k of them against what independent failures at each one's rate would give::
+the same ones: episodes failed by k of them against what independent failures at each one's rate would give.
+``start-states EVAL...``: the start states (nut heading, yaw error, reach) of the episodes they fail::
 
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/square_diagnosis.py failures runs/sq3/act200_4000 12
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/square_diagnosis.py timeline runs/sq3h/act200_6000_c8 30
@@ -24,6 +25,7 @@ the same ones: episodes failed by k of them against what independent failures at
     .venv/bin/python benchmarks/square_diagnosis.py stages runs/demo_square_c2/eval_bc.json \
         runs/demo_square_c2/eval_final_s*.json
     .venv/bin/python benchmarks/square_diagnosis.py overlap runs/c4_48k/eval_final_s*.json
+    .venv/bin/python benchmarks/square_diagnosis.py start-states runs/c4_48k/eval_final_s*.json
 """
 
 from __future__ import annotations
@@ -227,20 +229,54 @@ def overlap(paths: list[str]) -> None:
         print(f"  k = {k:<2}             {failed_by.get(k, 0):>8}   {expected[k] * len(outcomes[0]):>11.1f}")
 
 
+def start_states(paths: list[str]) -> None:
+    """Where on the table the episodes that every evaluation fails start: each test episode's start state rebuilt
+    from its reset seed (no policy run), its nut heading binned by 30° with the failures per evaluation there, and
+    the start's nut yaw error to the peg and end-effector-to-handle distance for the episodes failed by none, some
+    and all-but-one or more of the evaluations."""
+    sys.path.insert(0, str(Path(__file__).parent))
+    from pacact_envs.square_assembly.env import yaw_of
+    from paired_success import successes
+
+    outcomes = [successes(path) for path in paths]
+    if any(o.keys() != outcomes[0].keys() for o in outcomes):
+        raise SystemExit("start-states needs evaluations of the same test episodes")
+    env = gym.make(ENV_ID, cameras=(), environment_state=True)
+    rows = []  # failed by k, nut heading (deg), |yaw error to the peg| (deg), eef-to-handle xy distance (m)
+    for seed in outcomes[0]:
+        env.reset(seed=seed)
+        square = env.unwrapped
+        rows.append((sum(not o[seed] for o in outcomes), np.degrees(yaw_of(square.nut_rotation)),
+                     abs(np.degrees(square.nut_yaw_error())),
+                     float(np.linalg.norm(square.handle_position[:2] - square.eef_position[:2]))))
+    env.close()
+    k, heading, yaw_error, reach = np.array(rows).T
+    n, hard = len(outcomes), k >= len(outcomes) - 1
+    print(f"{len(k)} episodes, {n} evaluations; 'hard': failed by at least {n - 1} of them ({int(hard.sum())})")
+    print("nut heading     episodes  failures per evaluation  hard")
+    for low in range(-180, 180, 30):
+        inside = (heading >= low) & (heading < low + 30)
+        print(f"[{low:>4}, {low + 30:>4})  {int(inside.sum()):>8}  {k[inside].mean() / n:>23.2f}  "
+              f"{int(hard[inside].sum()):>4}")
+    for name, group in (("failed by none", k == 0), ("by some", (k > 0) & ~hard), ("hard", hard)):
+        print(f"{name:<15} |yaw error| {yaw_error[group].mean():5.1f} deg, eef-to-handle {reach[group].mean():.3f} m "
+              f"({int(group.sum())} episodes)")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("what", choices=("failures", "timeline", "trace", "releases", "reward-terms", "rl-mechanism",
-                                                   "stages", "overlap"))
+                                                   "stages", "overlap", "start-states"))
     parser.add_argument("source", nargs="+", help="a LeRobot checkpoint (failures, timeline, trace, reward-terms) or a "
                         "pacact train log folder (rl-mechanism), then N: validation episodes, or c (control steps per "
-                        "chunk) for rl-mechanism; for stages and overlap, evaluation JSON files")
+                        "chunk) for rl-mechanism; for stages, overlap and start-states, evaluation JSON files")
     parser.add_argument("--until", type=int, help="rl-mechanism: only the first UNTIL chunk steps of each run")
     parser.add_argument("--kl", action="store_true", help="rl-mechanism: also the β1 term's KL to π_old and "
                         "the distance d to the BC per quarter of the updates, the largest approx KL and the mean "
                         "clip fraction")
     args = parser.parse_args()
-    if args.what in ("stages", "overlap"):
-        return (stages if args.what == "stages" else overlap)(args.source)
+    if args.what in ("stages", "overlap", "start-states"):
+        return {"stages": stages, "overlap": overlap, "start-states": start_states}[args.what](args.source)
     if len(args.source) != 2 or not args.source[1].isdigit():
         parser.error(f"{args.what} takes a source and N, got {args.source}")
     source, n = args.source[0], int(args.source[1])
