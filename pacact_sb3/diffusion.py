@@ -14,9 +14,9 @@ from __future__ import annotations
 
 import json
 import os
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from pacact_envs.recording import RENDERING_FILE
 
@@ -34,40 +34,17 @@ if TYPE_CHECKING:
 MISSING_EXTRA = "LeRobot's DiffusionPolicy needs the diffusers package: pip install 'lerobot[diffusion]'"
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class DiffusionPreset(PolicyPreset):
-    """Every hyperparameter of one Diffusion Policy run: the loop's here, the policy as overrides of LeRobot's
-    ``DiffusionConfig`` (``policy``).
+    """Every hyperparameter of one Diffusion Policy run: the loop's (the fields of
+    :class:`~.pretrain.PolicyPreset`; LeRobot's Diffusion preset, which ``paper`` copies, has a cosine
+    ``scheduler``), the policy as overrides of LeRobot's ``DiffusionConfig`` (``policy``: e.g. ``horizon``,
+    ``n_action_steps``, ``down_dims``, ``noise_scheduler_type``, ``num_inference_steps``).
 
-    :param name: preset name.
-    :param images: use the dataset's cameras as inputs.
-    :param environment_state: use ``observation.environment_state`` as an input.
-    :param steps: optimizer steps.
-    :param policy: ``DiffusionConfig`` field -> value, where the preset differs from LeRobot's default (e.g.
-        ``horizon``, ``n_action_steps``, ``down_dims``, ``noise_scheduler_type``, ``num_inference_steps``);
-        an unknown name raises ValueError when the config is built (:meth:`~.pretrain.PolicyPreset.check`).
-    :param batch_size: samples per step.
-    :param grad_clip_norm: gradient-norm clip (LeRobot's Adam preset: 10).
-    :param num_workers: DataLoader worker processes.
-    :param cache_items: keep every dataset item in memory after its first read (small datasets).
-    :param log_freq: steps between loss logs.
-    :param save_freq: steps between resumable training checkpoints.
-    :param scheduler: learning-rate schedule as in :class:`~.pretrain.PretrainPreset` (``None``: constant; LeRobot's
-        Diffusion preset, which ``paper`` copies, has a cosine schedule).
+    :param batch_size: samples per step (LeRobot's Diffusion default 64, where ACT's is 8).
     """
 
-    name: str
-    images: bool
-    environment_state: bool
-    steps: int
-    policy: dict[str, Any] = field(default_factory=dict)
     batch_size: int = 64
-    grad_clip_norm: float = 10.0
-    num_workers: int = 0
-    cache_items: bool = False
-    log_freq: int = 100
-    save_freq: int = 5_000
-    scheduler: dict[str, Any] | None = None
 
     @staticmethod
     def config_class() -> type[DiffusionConfig]:

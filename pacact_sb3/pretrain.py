@@ -48,18 +48,43 @@ RUN_FILE = "pretrain_run.json"  # beside LeRobot's training-state files: preset 
 _OLD_NAMES = {"lr": "optimizer_lr", "lr_backbone": "optimizer_lr_backbone", "weight_decay": "optimizer_weight_decay"}
 
 
+@dataclass(frozen=True, kw_only=True)
 class PolicyPreset:
     """What the ACT and Diffusion presets share: ``policy``, the fields of LeRobot's policy config whose values
     differ from LeRobot's defaults (``lerobot-train``'s ``--policy.*`` flags), applied to that config once, in
-    :meth:`policy_config`; a preset's other fields are the training loop's.
+    :meth:`policy_config`, and the training loop's fields below. Subclasses add their own fields and a
+    ``config_class`` static method that imports the config on first use (LeRobot's policy package takes seconds to
+    import). Every field is keyword-only.
 
-    Subclasses are frozen dataclasses with ``name`` and ``policy`` fields and a ``config_class`` static method that
-    imports the config on first use (LeRobot's policy package takes seconds to import).
+    :param name: preset name.
+    :param images: use the dataset's cameras (at the dataset's resolution) as inputs.
+    :param environment_state: use ``observation.environment_state`` (the part's position) as an input.
+    :param steps: optimizer steps.
+    :param policy: LeRobot config field -> value, where the preset differs from LeRobot's default; an unknown name
+        raises ValueError when the config is built (:meth:`check`).
+    :param batch_size: samples per step.
+    :param grad_clip_norm: gradient-norm clip (LeRobot's ACT and Diffusion optimizer presets: 10).
+    :param num_workers: DataLoader worker processes.
+    :param cache_items: keep every item the dataset returns in memory, so that only the first epoch pays
+        LeRobotDataset's per-item cost (~7 ms for a 100-step action window on this CPU); for small datasets.
+    :param log_freq: steps between tensorboard/progress-bar loss logs.
+    :param save_freq: steps between resumable training checkpoints (one is always written at the end).
+    :param scheduler: learning-rate schedule, a LeRobot ``LRSchedulerConfig`` as ``{"type": name, **fields}``
+        (e.g. ``cosine_decay_with_warmup``), built over ``steps``; ``None``: constant.
     """
 
     name: str
-    policy: dict[str, Any]
-    scheduler: dict[str, Any] | None
+    images: bool
+    environment_state: bool
+    steps: int
+    policy: dict[str, Any] = field(default_factory=dict)
+    batch_size: int = 8
+    grad_clip_norm: float = 10.0
+    num_workers: int = 0
+    cache_items: bool = False
+    log_freq: int = 100
+    save_freq: int = 5_000
+    scheduler: dict[str, Any] | None = None
     _SET_BY_CALLER: ClassVar[tuple[str, ...]] = ("device", "input_features", "output_features")
 
     @staticmethod
@@ -139,43 +164,17 @@ class PolicyPreset:
         )
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class PretrainPreset(PolicyPreset):
-    """Every hyperparameter of one behaviour-cloning run: inputs and optimisation here, the ACT architecture and
-    optimizer as overrides of LeRobot's ``ACTConfig`` (``policy``).
+    """Every hyperparameter of one behaviour-cloning run: inputs and optimisation (the fields of
+    :class:`PolicyPreset`; ``scheduler`` ``None`` is ACT's LeRobot preset), the ACT architecture and optimizer as
+    overrides of LeRobot's ``ACTConfig`` (``policy``: e.g. ``dim_model``, ``chunk_size`` K, ``n_action_steps``
+    executed per chunk, ``use_vae``, ``optimizer_lr``).
 
-    :param name: preset name.
-    :param images: use the dataset's cameras (at the dataset's resolution) as inputs.
-    :param environment_state: use ``observation.environment_state`` (the part's position) as an input.
-    :param steps: optimizer steps.
     :param episodes: demonstrations the preset is sized for: what to record for it (the paper: 800).
-    :param policy: ``ACTConfig`` field -> value, where the preset differs from LeRobot's default (e.g.
-        ``dim_model``, ``chunk_size`` K, ``n_action_steps`` executed per chunk, ``use_vae``, ``optimizer_lr``);
-        an unknown name raises ValueError when the config is built (:meth:`~PolicyPreset.check`).
-    :param batch_size: samples per step.
-    :param grad_clip_norm: gradient-norm clip (LeRobot's AdamW preset: 10).
-    :param num_workers: DataLoader worker processes.
-    :param cache_items: keep every item the dataset returns in memory, so that only the first epoch pays
-        LeRobotDataset's per-item cost (~7 ms for a 100-step action window on this CPU); for small datasets.
-    :param log_freq: steps between tensorboard/progress-bar loss logs.
-    :param save_freq: steps between resumable training checkpoints (one is always written at the end).
-    :param scheduler: learning-rate schedule, a LeRobot ``LRSchedulerConfig`` as ``{"type": name, **fields}``
-        (e.g. ``cosine_decay_with_warmup``), built over ``steps``; ``None``: constant, as ACT's LeRobot preset.
     """
 
-    name: str
-    images: bool
-    environment_state: bool
-    steps: int
     episodes: int
-    policy: dict[str, Any] = field(default_factory=dict)
-    batch_size: int = 8
-    grad_clip_norm: float = 10.0
-    num_workers: int = 0
-    cache_items: bool = False
-    log_freq: int = 100
-    save_freq: int = 5_000
-    scheduler: dict[str, Any] | None = None
 
     @staticmethod
     def config_class() -> type[ACTConfig]:
