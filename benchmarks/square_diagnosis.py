@@ -231,32 +231,42 @@ def overlap(paths: list[str]) -> None:
 
 def start_states(paths: list[str]) -> None:
     """Where on the table the episodes that every evaluation fails start: each test episode's start state rebuilt
-    from its reset seed (no policy run), its nut heading binned by 30° with the failures per evaluation there, and
-    the start's nut yaw error to the peg and end-effector-to-handle distance for the episodes failed by none, some
-    and all-but-one or more of the evaluations."""
+    from its reset seed (no policy run), its nut heading binned by 30° and the scripted expert's first wrist turn
+    towards its grasp binned by 15° (the demonstrations' choice of turn direction flips at 90°), with the failures
+    per evaluation there, and the start's nut yaw error to the peg and end-effector-to-handle distance for the
+    episodes failed by none, some and all-but-one or more of the evaluations."""
     sys.path.insert(0, str(Path(__file__).parent))
     from pacact_envs.square_assembly.env import yaw_of
+    from pacact_envs.square_assembly.expert import SquareAssemblyExpert
     from paired_success import successes
 
     outcomes = [successes(path) for path in paths]
     if any(o.keys() != outcomes[0].keys() for o in outcomes):
         raise SystemExit("start-states needs evaluations of the same test episodes")
     env = gym.make(ENV_ID, cameras=(), environment_state=True)
-    rows = []  # failed by k, nut heading (deg), |yaw error to the peg| (deg), eef-to-handle xy distance (m)
+    expert = SquareAssemblyExpert(env)
+    rows = []  # failed by k; nut heading, |yaw error to the peg|, the expert's turn to its grasp (deg); reach (m)
     for seed in outcomes[0]:
         env.reset(seed=seed)
+        expert.reset()
         square = env.unwrapped
+        grasp_turn = expert._pick_heading(yaw_of(square.nut_rotation) + np.pi / 2, period=np.pi) - expert._heading()
         rows.append((sum(not o[seed] for o in outcomes), np.degrees(yaw_of(square.nut_rotation)),
-                     abs(np.degrees(square.nut_yaw_error())),
+                     abs(np.degrees(square.nut_yaw_error())), abs(np.degrees(grasp_turn)),
                      float(np.linalg.norm(square.handle_position[:2] - square.eef_position[:2]))))
     env.close()
-    k, heading, yaw_error, reach = np.array(rows).T
+    k, heading, yaw_error, turn, reach = np.array(rows).T
     n, hard = len(outcomes), k >= len(outcomes) - 1
     print(f"{len(k)} episodes, {n} evaluations; 'hard': failed by at least {n - 1} of them ({int(hard.sum())})")
     print("nut heading     episodes  failures per evaluation  hard")
     for low in range(-180, 180, 30):
         inside = (heading >= low) & (heading < low + 30)
         print(f"[{low:>4}, {low + 30:>4})  {int(inside.sum()):>8}  {k[inside].mean() / n:>23.2f}  "
+              f"{int(hard[inside].sum()):>4}")
+    print("expert's turn   episodes  failures per evaluation  hard   (|wrist turn| to its first grasp, deg)")
+    for low in range(0, 90, 15):
+        inside = (turn >= low) & (turn < low + 15)
+        print(f"[{low:>4}, {low + 15:>4})  {int(inside.sum()):>8}  {k[inside].mean() / n:>23.2f}  "
               f"{int(hard[inside].sum()):>4}")
     for name, group in (("failed by none", k == 0), ("by some", (k > 0) & ~hard), ("hard", hard)):
         print(f"{name:<15} |yaw error| {yaw_error[group].mean():5.1f} deg, eef-to-handle {reach[group].mean():.3f} m "
