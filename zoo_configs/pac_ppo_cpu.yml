@@ -91,6 +91,8 @@ SquareAssembly-v0:
                                   # (chunk_length/). Runs before session 32 (Square5, ...) used 8, sessions 32-34 2.
                                   # The same BC executing 2 scores 83.3%, level with every PAC-ACT model here
                                   # (session 39, results/SquareAssembly-v0/execution_horizon/)
+                                  # - pacact_sb3.ReplayFailedStarts: {replay_prob: 0.5} listed before it: 79.6% vs
+                                  # 81.3% (results/SquareAssembly-v0/replay_failed_starts/), not kept
   env_kwargs:
     cameras: []                   # state-only variant: eef pose + gripper, the nut's pose
     environment_state: true
