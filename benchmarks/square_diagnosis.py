@@ -33,6 +33,7 @@ from __future__ import annotations
 import argparse
 import collections
 import glob
+import itertools
 import json
 import sys
 from pathlib import Path
@@ -208,15 +209,21 @@ def stages(paths: list[str]) -> None:
                   + " / ".join(f"{failed.get(i, 0):>2}" for i in range(len(names))))
 
 
-def overlap(paths: list[str]) -> None:
-    """Episodes failed by k of the evaluations (k = 0 … n), observed and expected if each evaluation failed its
-    episodes independently at its own rate (a Poisson-binomial): a hard core shows as an excess at k = n."""
+def same_episodes(paths: list[str], command: str) -> list[dict[int, bool]]:
+    """Each evaluation's success per reset seed; they must hold the same test episodes."""
     sys.path.insert(0, str(Path(__file__).parent))
     from paired_success import successes
 
     outcomes = [successes(path) for path in paths]
     if any(o.keys() != outcomes[0].keys() for o in outcomes):
-        raise SystemExit("overlap needs evaluations of the same test episodes")
+        raise SystemExit(f"{command} needs evaluations of the same test episodes")
+    return outcomes
+
+
+def overlap(paths: list[str]) -> None:
+    """Episodes failed by k of the evaluations (k = 0 … n), observed and expected if each evaluation failed its
+    episodes independently at its own rate (a Poisson-binomial): a hard core shows as an excess at k = n."""
+    outcomes = same_episodes(paths, "overlap")
     failed_by = collections.Counter(sum(not o[e] for o in outcomes) for e in outcomes[0])
     expected = np.array([1.0])  # P(k failures) over the evaluations added so far
     for o in outcomes:
@@ -235,14 +242,10 @@ def start_states(paths: list[str]) -> None:
     towards its grasp binned by 15° (the demonstrations' choice of turn direction flips at 90°), with the failures
     per evaluation there, and the start's nut yaw error to the peg and end-effector-to-handle distance for the
     episodes failed by none, some and all-but-one or more of the evaluations."""
-    sys.path.insert(0, str(Path(__file__).parent))
     from pacact_envs.square_assembly.env import yaw_of
     from pacact_envs.square_assembly.expert import SquareAssemblyExpert
-    from paired_success import successes
 
-    outcomes = [successes(path) for path in paths]
-    if any(o.keys() != outcomes[0].keys() for o in outcomes):
-        raise SystemExit("start-states needs evaluations of the same test episodes")
+    outcomes = same_episodes(paths, "start-states")
     env = gym.make(ENV_ID, cameras=(), environment_state=True)
     expert = SquareAssemblyExpert(env)
     rows = []  # failed by k; nut heading, |yaw error to the peg|, the expert's turn to its grasp (deg); reach (m)
@@ -250,24 +253,23 @@ def start_states(paths: list[str]) -> None:
         env.reset(seed=seed)
         expert.reset()
         square = env.unwrapped
-        grasp_turn = expert._pick_heading(yaw_of(square.nut_rotation) + np.pi / 2, period=np.pi) - expert._heading()
-        rows.append((sum(not o[seed] for o in outcomes), np.degrees(yaw_of(square.nut_rotation)),
+        nut_heading = yaw_of(square.nut_rotation)
+        grasp_turn = expert._pick_heading(nut_heading + np.pi / 2, period=np.pi) - expert._heading()
+        rows.append((sum(not o[seed] for o in outcomes), np.degrees(nut_heading),
                      abs(np.degrees(square.nut_yaw_error())), abs(np.degrees(grasp_turn)),
                      float(np.linalg.norm(square.handle_position[:2] - square.eef_position[:2]))))
     env.close()
     k, heading, yaw_error, turn, reach = np.array(rows).T
     n, hard = len(outcomes), k >= len(outcomes) - 1
     print(f"{len(k)} episodes, {n} evaluations; 'hard': failed by at least {n - 1} of them ({int(hard.sum())})")
-    print("nut heading     episodes  failures per evaluation  hard")
-    for low in range(-180, 180, 30):
-        inside = (heading >= low) & (heading < low + 30)
-        print(f"[{low:>4}, {low + 30:>4})  {int(inside.sum()):>8}  {k[inside].mean() / n:>23.2f}  "
-              f"{int(hard[inside].sum()):>4}")
-    print("expert's turn   episodes  failures per evaluation  hard   (|wrist turn| to its first grasp, deg)")
-    for low in range(0, 90, 15):
-        inside = (turn >= low) & (turn < low + 15)
-        print(f"[{low:>4}, {low + 15:>4})  {int(inside.sum()):>8}  {k[inside].mean() / n:>23.2f}  "
-              f"{int(hard[inside].sum()):>4}")
+    for title, values, edges, note in (("nut heading    ", heading, range(-180, 181, 30), ""),
+                                       ("expert's turn  ", turn, range(0, 91, 15),
+                                        "   (|wrist turn| to its first grasp, deg)")):
+        print(f"{title} episodes  failures per evaluation  hard{note}")
+        for low, high in itertools.pairwise(edges):
+            inside = (values >= low) & (values < high)
+            print(f"[{low:>4}, {high:>4})  {int(inside.sum()):>8}  {k[inside].mean() / n:>23.2f}  "
+                  f"{int(hard[inside].sum()):>4}")
     for name, group in (("failed by none", k == 0), ("by some", (k > 0) & ~hard), ("hard", hard)):
         print(f"{name:<15} |yaw error| {yaw_error[group].mean():5.1f} deg, eef-to-handle {reach[group].mean():.3f} m "
               f"({int(group.sum())} episodes)")

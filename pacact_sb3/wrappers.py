@@ -8,6 +8,7 @@ the algorithm has, and :class:`~pacact_sb3.PACPPO` subtracts it in its rollout, 
 
 from __future__ import annotations
 
+import collections
 from typing import Any
 
 import gymnasium as gym
@@ -105,8 +106,8 @@ class ReplayFailedStarts(gym.Wrapper):
             raise ValueError(f"ReplayFailedStarts replay_prob must be in [0, 1], got {replay_prob}")
         if buffer_size < 1:
             raise ValueError(f"ReplayFailedStarts buffer_size must be >= 1, got {buffer_size}")
-        self.replay_prob, self.buffer_size = replay_prob, buffer_size
-        self.failed_seeds: list[int] = []
+        self.replay_prob = replay_prob
+        self.failed_seeds: collections.deque[int] = collections.deque(maxlen=buffer_size)
         self._draws = np.random.default_rng()
         self._seed: int | None = None
         self._replayed = False
@@ -116,7 +117,9 @@ class ReplayFailedStarts(gym.Wrapper):
         if seed is not None:
             self._draws = np.random.default_rng(seed)
         elif self.failed_seeds and self._draws.random() < self.replay_prob:
-            seed = self.failed_seeds.pop(int(self._draws.integers(len(self.failed_seeds))))
+            index = int(self._draws.integers(len(self.failed_seeds)))
+            seed = self.failed_seeds[index]
+            del self.failed_seeds[index]
             replayed = True
         else:
             seed = int(self._draws.integers(2**31))
@@ -128,7 +131,7 @@ class ReplayFailedStarts(gym.Wrapper):
         obs, reward, terminated, truncated, info = self.env.step(action)
         if terminated or truncated:
             if not info.get("is_success", False) and self._seed is not None:
-                self.failed_seeds = [*self.failed_seeds, self._seed][-self.buffer_size:]
+                self.failed_seeds.append(self._seed)  # the deque drops the oldest beyond buffer_size
             self._seed = None  # one entry per episode, even if stepped past its end
             info = {**info, "replayed_start": self._replayed}
         return obs, reward, terminated, truncated, info

@@ -87,9 +87,9 @@ def test_replay_failed_starts_restarts_a_failed_square_start_once():
     assert not info["replayed_start"] and _first_obs_equal(first, plain.reset(seed=7)[0])  # a given seed runs as is
     for _ in range(3):
         *_, truncated, info = env.step(np.zeros(7))
-    assert truncated and not info["is_success"] and info["replayed_start"] is False and env.failed_seeds == [7]
+    assert truncated and not info["is_success"] and info["replayed_start"] is False and list(env.failed_seeds) == [7]
     replay, info = env.reset()  # the buffer holds the failed start: replay_prob 1 takes it
-    assert info["replayed_start"] and _first_obs_equal(replay, first) and env.failed_seeds == []
+    assert info["replayed_start"] and _first_obs_equal(replay, first) and list(env.failed_seeds) == []
     fresh, info = env.reset()  # taken out when replayed: a fresh start
     assert not info["replayed_start"] and not _first_obs_equal(fresh, first)
     env.close(), plain.close()
