@@ -8,9 +8,12 @@
 # BC (runs/c4_48k/act) run the same way. Resumable: each evaluation writes its JSON once.
 # Usage: run.sh validate SEED...  |  run.sh test VARIANT SEED...  |  run.sh test-final VARIANT SEED...
 #        |  run.sh test-bc VARIANT
+# Other models (session 45, ../beta1_0_execution_horizon/run.sh): EXEC_DIR (output folder), RUNS_24K and RUNS_48K
+# (the pac_ppo log folders whose seeds' 2.4·10⁴-chunk checkpoints and 4.8·10⁴-chunk final models are exported),
+# VARIANTS (those `validate` runs); by default the c = 4 preset's as above.
 set -uo pipefail
 cd "$(dirname "$0")/../../.."; export OMP_NUM_THREADS=1 MKL_NUM_THREADS=1 HF_HUB_OFFLINE=1
-D=runs/s39/exec; E=SquareAssembly-v0; mkdir -p $D
+D=${EXEC_DIR:-runs/s39/exec}; E=SquareAssembly-v0; mkdir -p $D
 
 variant() {  # variant SOURCE_CKPT VARIANT -> a LeRobot checkpoint folder running SOURCE with VARIANT's execution
   local out=$D/$(basename $1)_$2
@@ -36,15 +39,15 @@ open('$5.tmp', 'w').write(json.dumps(r.to_dict()))" >> $D/eval.log 2>&1 && mv $5
 }
 
 exported() {  # exported SEED [48k] -> the seed's 2.4·10⁴-chunk checkpoint (48k: its final model) as a LeRobot checkpoint
-  local out=$D/pacact_s${2:-}$1 zip=runs/c4_48k/logs/pac_ppo/${E}_s$1/checkpoints/rl_model_24000_steps.zip
-  [ "${2:-}" = 48k ] && zip=runs/c4_48k/logs/pac_ppo/${E}_s$1/final_model.zip
+  local out=$D/pacact_s${2:-}$1 zip=${RUNS_24K:-runs/c4_48k/logs/pac_ppo}/${E}_s$1/checkpoints/rl_model_24000_steps.zip
+  [ "${2:-}" = 48k ] && zip=${RUNS_48K:-runs/c4_48k/logs/pac_ppo}/${E}_s$1/final_model.zip
   [ -e $out/config.json ] || .venv/bin/pacact export --model $zip --out $out >> $D/export.log 2>&1
   echo $out
 }
 
 case $1 in
   validate) shift
-    for S in "$@"; do for V in c4 c2 te; do
+    for S in "$@"; do for V in ${VARIANTS:-c4 c2 te}; do
       evaluate $(variant $(exported $S) $V) "PAC-ACT s$S $V" 1000 60 $D/val_s${S}_$V.json
     done; done ;;
   test) V=$2; shift 2
