@@ -39,7 +39,7 @@ def main() -> None:
                         help="other variants' run folders, paired seed by seed with this one")
     args = parser.parse_args()
     run = args.run
-    seeds = [s for s in ("22", "32", "42") if (run / f"eval_final_s{s}.json").exists()]
+    seeds = sorted(path.stem.removeprefix("eval_final_s") for path in run.glob("eval_final_s*.json"))
     control = {"24k": "eval_24k_s{}.json", "48k": "eval_final_s{}.json"}[args.control]
     others = dict(item.split("=", 1) for item in args.against)
     comparisons = {}
