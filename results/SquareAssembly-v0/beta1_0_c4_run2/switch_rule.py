@@ -5,11 +5,12 @@
 β1 = 3: the nine models of the BC runs/c4_48k/act at 2.4·10⁴ chunks, seeds 22 / 32 / 42 of three runs (../c4_4.8e4's
 checkpoints, ../../reproduce's cpu run, and ../demo_c4, whose run folder is gone: its figures from its README).
 β1 = 0: ../beta1_0_c4 (seeds 22 / 32 / 42) and this run (seeds 52 / 62 / 72).
+Standard deviations over models as the project reports them (population, numpy.std).
 """
 
 import sys
 from pathlib import Path
-from statistics import mean, stdev
+from statistics import mean, pstdev
 
 from scipy.stats import ttest_ind
 
@@ -29,7 +30,7 @@ def main() -> None:
     groups = {"beta1 3 (9 models)": beta1_3, "beta1 0, first run": first, "beta1 0, second run": second,
               "beta1 0 (6 models)": first + second}
     for name, values in groups.items():
-        print(f"{name:22s} {mean(values):.1%} ± {stdev(values):.1%}  ({' / '.join(f'{v:.1%}' for v in values)})")
+        print(f"{name:22s} {mean(values):.1%} ± {pstdev(values):.1%}  ({' / '.join(f'{v:.1%}' for v in values)})")
     print(f"Welch t-test, 6 beta1 0 models against 9 beta1 3 models: t {test.statistic:.2f}, p {test.pvalue:.3f}")
     switch = mean(second) > mean(beta1_3) and mean(first + second) > mean(beta1_3) and test.pvalue < 0.05
     print(f"rule: the second run's mean above {mean(beta1_3):.1%} and p < 0.05 -> {'switch' if switch else 'keep 3.0'}")
