@@ -79,8 +79,8 @@ SquareAssembly-v0:
   learning_rate: !!float 1e-6     # paper (critic 10x: critic_lr_scale). Metal Touch's cpu 2e-6 with the sigma below
                                   # moved the policy too far here (seed 22, 2048 chunks: approx KL up to 0.96, clip
                                   # fraction 0.37-0.48, the rollouts' mean return falling from 4.7 to 0.1)
-  beta1: 3.0                      # paper. 0: 84.2% vs 81.3%, every seed higher, none significantly (pooled p 0.12;
-                                  # results/SquareAssembly-v0/beta1_0_c4/); kept until a second run confirms it
+  beta1: 3.0                      # paper. 0: 84.2% vs 81.3% (results/SquareAssembly-v0/beta1_0_c4/), then 80.4% on
+                                  # three other seeds (beta1_0_c4_run2/: 6 models vs 9 at 3.0, p 0.37): kept
   beta2: 2.0                      # paper
   env_wrapper:
     - pacact_sb3.ChunkStepWrapper:
