@@ -34,6 +34,11 @@ def success_rate(path: str | Path) -> float:
     return sum(episodes.values()) / len(episodes)
 
 
+def stage_seconds(wall_txt: str | Path) -> dict[str, float]:
+    """The ``WALL <stage> <seconds> s`` lines a results script appends to its ``wall.txt``, as stage -> seconds."""
+    return {line.split()[1]: float(line.split()[2]) for line in Path(wall_txt).read_text().splitlines()}
+
+
 def paired(baseline: str | Path, other: str | Path) -> dict[str, float]:
     """Wins (``other`` succeeds where ``baseline`` fails), losses and the exact McNemar p of two evaluations.
 

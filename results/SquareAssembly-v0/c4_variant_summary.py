@@ -15,7 +15,7 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parents[2] / "benchmarks"))
-from paired_success import paired, success_rate, successes  # noqa: E402
+from paired_success import paired, stage_seconds, success_rate, successes  # noqa: E402
 
 CONTROL = Path("runs/c4_48k")
 BC_C2 = Path("runs/s39/exec/test_bc_c2.json")  # ../execution_horizon/: the BC executing 2 actions per chunk
@@ -63,8 +63,7 @@ def main() -> None:
                             if (CONTROL / control.format(seed)).exists()},
         "paired": comparisons,
         "evaluations": {f"final_s{seed}": record(run / f"eval_final_s{seed}.json") for seed in seeds},
-        "stage_seconds": {line.split()[1]: float(line.split()[2])
-                          for line in (run / "wall.txt").read_text().splitlines()},
+        "stage_seconds": stage_seconds(run / "wall.txt"),
         "command": f"{args.out}/run.sh {' '.join(seeds)}; "
                    f"c4_variant_summary.py {run} {args.out} --commit {args.commit}"
                    + (" --control 48k" if args.control == "48k" else "")

@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parents[3] / "benchmarks"))
-from paired_success import paired, successes  # noqa: E402
+from paired_success import paired, stage_seconds, successes  # noqa: E402
 
 RUN, OUT, SEEDS = Path("runs/s45/exec"), Path(__file__).parent, (22, 32, 42)
 
@@ -25,8 +25,7 @@ def main() -> None:
                                        for seed in SEEDS},
         "rule": "the variant with more validation successes summed over the seeds goes to the test; a tie keeps c4",
         "chosen": "c2" if totals["c2"] > totals["c4"] else "c4",
-        "stage_seconds": {line.split()[1]: float(line.split()[2])
-                          for line in (RUN / "wall.txt").read_text().splitlines()},
+        "stage_seconds": stage_seconds(RUN / "wall.txt"),
         "command": "run.sh validate 22 32 42; summary.py",
         "commit": "a434f5d",
         "machine": {"cpu_cores": 2, "gpu": None},

@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parents[3] / "benchmarks"))
-from paired_success import paired, success_rate  # noqa: E402
+from paired_success import paired, stage_seconds, success_rate  # noqa: E402
 
 RUN, CONTROL, OUT = Path("runs/s39/exec"), Path("runs/c4_48k"), Path(__file__).parent
 
@@ -34,8 +34,7 @@ def main() -> None:
         "validation_episodes": 60, "validation_reset_seed": 1000,
         "test": {name: success_rate(path) for name, path in test.items()},
         "paired": {f"{a} vs {b}": paired(test[b], test[a]) for a, b in pairs if a in test and b in test},
-        "stage_seconds": {line.split()[1]: float(line.split()[2])
-                          for line in (RUN / "wall.txt").read_text().splitlines()},
+        "stage_seconds": stage_seconds(RUN / "wall.txt"),
         "command": "run.sh validate 22 32; run.sh test c2 22 32 42; run.sh test-final c2 22 32 42; "
                    "run.sh test-bc c2; run.sh test-bc c1 (session 40); summary.py",
         "note": "test_bc_c1's wall time includes a 4,644 s pause (SIGSTOP, to keep two processes on the 2 cores): "
