@@ -1,0 +1,54 @@
+#!/usr/bin/env bash
+# Session 46: two BC-side levers on the preset's data (README "Next, untried": the ceiling at ~81-84% is shared by
+# every c = 4 RL variant since session 35). One change each against the preset's BC (square_cpu, 12,000 steps,
+# cosine 1e-4 -> 1e-6, training seed 0, on the demo's 600 demonstrations: 60.0% at c0 = 10, 76.0% at c = 4):
+#   24k:  24,000 steps, the cosine over 24,000 (8.3 passes over the 92,578 frames instead of 4.1);
+#   cvae: LeRobot's CVAE on (use_vae True, its default KL weight 10; PAC-ACT and LeRobot's inference use z = 0).
+# The data: `pacact demo ... --until collect` into runs/s46 (record_dataset seed 0, as the demo; the preset's
+# 600 demonstrations). Usage: run.sh VARIANT (train, then evaluate), two variants at a time.
+# Evaluations (deterministic, limit 500): the 30 validation episodes at c = 4 (reset seeds 1000·10⁴ + i, the
+# demo's validation; the preset's BC 19 / 30), then the 150 test episodes at c0 = 10 and at c = 4.
+set -uo pipefail
+cd "$(dirname "$0")/../../.."; export OMP_NUM_THREADS=1 MKL_NUM_THREADS=1 HF_HUB_OFFLINE=1
+D=runs/s46; V=$1; M=$D/bc_$V
+stamp() { echo "WALL $1 $(( $(date +%s) - $2 )) s" >> $D/wall.txt; }
+if [ ! -e $M/model.safetensors ]; then
+  t0=$(date +%s)
+  .venv/bin/python - <<PY
+from dataclasses import replace
+from pacact_sb3.pretrain import PRESETS, pretrain
+sq = PRESETS["square_cpu"]
+variants = {
+    "24k": replace(sq, name="square_cpu_24k", steps=24_000, scheduler={**sq.scheduler, "num_decay_steps": 24_000}),
+    "cvae": replace(sq, name="square_cpu_cvae").with_policy(use_vae=True),
+}
+pretrain("$D/dataset", "$M", preset=variants["$V"], resume=True, seed=0, num_threads=1, progress=False,
+         log_dir="$D/tb_$V")
+PY
+  [ -e $M/model.safetensors ] || { echo "pretraining $V failed"; exit 1; }
+  stamp pretrain_$V $t0
+fi
+evaluate() {  # label n_action_steps seed episodes
+  local out=$D/eval_${V}_$1.json ckpt=$M
+  [ -e $out ] && return
+  if [ "$2" != 10 ]; then
+    ckpt=${M}_c$2
+    [ -e $ckpt ] || { cp -r $M $ckpt && .venv/bin/python -c "
+import json; p = '$ckpt/config.json'; c = json.load(open(p)); c['n_action_steps'] = $2
+json.dump(c, open(p, 'w'), indent=4)"; }
+  fi
+  local t0=$(date +%s)
+  .venv/bin/python - <<PY
+import json, torch
+torch.set_num_threads(1)
+from pacact_sb3.evaluation.rollout import evaluate
+from pacact_sb3.evaluation.runners import LeRobotACTRunner
+r = evaluate(LeRobotACTRunner("$ckpt", name="BC $V c$2"), "SquareAssembly-v0", seeds=$3, episodes=$4, progress=False)
+open("$out.tmp", "w").write(json.dumps(r.to_dict()))
+PY
+  mv $out.tmp $out && stamp eval_${V}_$1 $t0
+}
+evaluate val_c4 4 "[1000]" 30
+evaluate test_c10 10 "[22, 32, 42]" 50
+evaluate test_c4 4 "[22, 32, 42]" 50
+echo DONE $V

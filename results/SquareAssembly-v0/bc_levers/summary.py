@@ -1,0 +1,66 @@
+"""Session 46: summary.json of run.sh's evaluations (runs/s46), paired with the preset's BC (the per-episode
+results stored in ../c4_4.8e4/summary.json, the rebuilt BC of runs/c4_48k: the same data, preset and seed)::
+
+    .venv/bin/python results/SquareAssembly-v0/bc_levers/summary.py --commit COMMIT
+"""
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).parents[3] / "benchmarks"))
+from paired_success import mcnemar_p, stage_seconds, successes  # noqa: E402
+
+RUN, OUT = Path("runs/s46"), Path(__file__).parent
+REFERENCE = json.loads((OUT.parent / "c4_4.8e4" / "summary.json").read_text())["evaluations"]
+TEST_SEEDS = [seed * 10_000 + i for seed in (22, 32, 42) for i in range(50)]
+
+
+def paired_with_reference(path: Path, reference: str) -> dict:
+    """Wins / losses / p of an evaluation against a stored reference evaluation's successful reset seeds."""
+    ours, theirs = successes(path), set(REFERENCE[reference]["successful_reset_seeds"])
+    if sorted(ours) != TEST_SEEDS:
+        raise ValueError(f"{path} does not hold the 150 test episodes")
+    wins = sum(ok and seed not in theirs for seed, ok in ours.items())
+    losses = sum(not ok and seed in theirs for seed, ok in ours.items())
+    return {"wins": wins, "losses": losses, "p": mcnemar_p(wins, losses)}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--commit", required=True, help="the commit whose code trained and evaluated the BCs")
+    args = parser.parse_args()
+    # The RL ceiling's hard core here: test episodes failed by all three preset PAC-ACT models of the reference BC.
+    rl_models = [set(REFERENCE[f"24k_s{seed}"]["successful_reset_seeds"]) for seed in (22, 32, 42)]
+    hard = [seed for seed in TEST_SEEDS if not any(seed in solved for solved in rl_models)]
+    reference_c4 = set(REFERENCE["bc_c4"]["successful_reset_seeds"])
+    variants = {}
+    for variant in ("24k", "cvae"):
+        evals = {label: RUN / f"eval_{variant}_{label}.json" for label in ("val_c4", "test_c10", "test_c4")}
+        row = {label: sum(successes(path).values()) for label, path in evals.items() if path.exists()}
+        if evals["test_c10"].exists():
+            row["paired_c10_vs_reference"] = paired_with_reference(evals["test_c10"], "bc")
+        if evals["test_c4"].exists():
+            row["paired_c4_vs_reference"] = paired_with_reference(evals["test_c4"], "bc_c4")
+            row["rl_hard_core_solved_c4"] = sum(successes(evals["test_c4"])[seed] for seed in hard)
+        variants[variant] = row
+    summary = {
+        "env_id": "SquareAssembly-v0", "test_episodes": 150, "validation_episodes": 30, "validation_reset_seed": 1000,
+        "reference": {"test_c10": len(REFERENCE["bc"]["successful_reset_seeds"]),
+                      "test_c4": len(reference_c4), "val_c4": 19,  # the demo's validation (README, Square)
+                      "rl_hard_core_solved_c4": sum(seed in reference_c4 for seed in hard)},
+        "rl_hard_core": {"definition": "test episodes failed by all three preset PAC-ACT models (2.4e4 chunks) of the "
+                         "reference BC (../c4_4.8e4/)", "episodes": len(hard)},
+        "variants": variants,
+        "stage_seconds": stage_seconds(RUN / "wall.txt"),
+        "command": "pacact demo --env SquareAssembly-v0 --out runs/s46 --demonstrations 600 --pretrain-preset "
+                   "square_cpu --until collect; run.sh 24k & run.sh cvae; summary.py",
+        "commit": args.commit, "machine": {"cpu_cores": 2, "gpu": None},
+    }
+    (OUT / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    print(json.dumps(summary, indent=2))
+
+
+if __name__ == "__main__":
+    main()
