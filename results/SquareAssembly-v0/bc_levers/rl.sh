@@ -1,0 +1,12 @@
+#!/usr/bin/env bash
+# Session 46: PAC-ACT from a BC lever of run.sh. The rule, written before either BC was validated: the first
+# variant whose BC reaches >= 22 / 30 on the c = 4 validation (the preset's BC: 19 / 30; the 24k BC is validated
+# first) is post-trained with the zoo preset unchanged (c4_variant.sh, `beta1:3.0` is the preset's own value),
+# training seeds 22 / 32 / 42, 2.4·10⁴ chunks, final models on the 150 test episodes; the other variant stays a
+# BC-level result. Compared with the preset's nine final models of the reference BC at this budget (81.2% ± 1.9%)
+# and the issue's targets (every seed above its BC; mean >= 80% and >= its BC + 25 points).
+# Usage: rl.sh VARIANT SEED...   (two lanes at a time)
+set -uo pipefail
+cd "$(dirname "$0")/../../.."
+V=$1; shift
+BC=runs/s46/bc_$V exec bash results/SquareAssembly-v0/c4_variant.sh runs/s46/rl_$V "bc $V" "beta1:3.0" "$@"
