@@ -10,7 +10,7 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parents[3] / "benchmarks"))
-from paired_success import mcnemar_p, stage_seconds, successes  # noqa: E402
+from paired_success import mcnemar_p, paired, stage_seconds, success_rate, successes  # noqa: E402
 
 RUN, OUT = Path("runs/s46"), Path(__file__).parent
 REFERENCE = json.loads((OUT.parent / "c4_4.8e4" / "summary.json").read_text())["evaluations"]
@@ -25,6 +25,22 @@ def paired_with_reference(path: Path, reference: str) -> dict:
     wins = sum(ok and seed not in theirs for seed, ok in ours.items())
     losses = sum(not ok and seed in theirs for seed, ok in ours.items())
     return {"wins": wins, "losses": losses, "p": mcnemar_p(wins, losses)}
+
+
+def rl_summary(variant: str) -> dict:
+    """rl.sh's final models of one variant: test success per training seed, paired with that variant's BC."""
+    run, final = RUN / f"rl_{variant}", {}
+    for seed in (22, 32, 42):
+        path = run / f"eval_final_s{seed}.json"
+        if path.exists():
+            bcs = {label: RUN / f"eval_{variant}_test_{label}.json" for label in ("c10", "c4")}
+            final[str(seed)] = {"success": success_rate(path), "vs_reference_bc_c10": paired_with_reference(path, "bc"),
+                                **{f"vs_bc_{label}": paired(bc, path) for label, bc in bcs.items() if bc.exists()}}
+    rates = [row["success"] for row in final.values()]
+    mean = sum(rates) / len(rates) if rates else None
+    return {"final": final, "mean": mean,
+            "std": (sum((r - mean) ** 2 for r in rates) / len(rates)) ** 0.5 if rates else None,  # population
+            "stage_seconds": stage_seconds(run / "wall.txt") if (run / "wall.txt").exists() else {}}
 
 
 def main() -> None:
@@ -45,6 +61,7 @@ def main() -> None:
             row["paired_c4_vs_reference"] = paired_with_reference(evals["test_c4"], "bc_c4")
             row["rl_hard_core_solved_c4"] = sum(successes(evals["test_c4"])[seed] for seed in hard)
         variants[variant] = row
+    rl = {variant: rl_summary(variant) for variant in ("24k", "cvae") if (RUN / f"rl_{variant}").exists()}
     summary = {
         "env_id": "SquareAssembly-v0", "test_episodes": 150, "validation_episodes": 30, "validation_reset_seed": 1000,
         "reference": {"test_c10": len(REFERENCE["bc"]["successful_reset_seeds"]),
@@ -53,6 +70,7 @@ def main() -> None:
         "rl_hard_core": {"definition": "test episodes failed by all three preset PAC-ACT models (2.4e4 chunks) of the "
                          "reference BC (../c4_4.8e4/)", "episodes": len(hard)},
         "variants": variants,
+        "pac_act": rl,
         "stage_seconds": stage_seconds(RUN / "wall.txt"),
         "command": "pacact demo --env SquareAssembly-v0 --out runs/s46 --demonstrations 600 --pretrain-preset "
                    "square_cpu --until collect; run.sh 24k & run.sh cvae; summary.py",
