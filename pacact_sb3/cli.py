@@ -276,7 +276,8 @@ def build_parser() -> argparse.ArgumentParser:
     pre.add_argument("--policy", choices=("act", "diffusion"), default="act",
                      help="LeRobot policy type (diffusion: LeRobot's DiffusionPolicy, needs lerobot[diffusion])")
     pre.add_argument("--preset", default="cpu",
-                     help="act: paper | cpu | cpu_k20 | square_cpu | tiny; diffusion: paper | cpu | tiny")
+                     help="act: paper | cpu | cpu_k20 | square_cpu | square_cpu_24k | tiny; "
+                          "diffusion: paper | cpu | tiny")
     pre.add_argument("--repo-id", default=None, help="the dataset's repo_id (default: read from the folder)")
     pre.add_argument("--steps", type=int, default=None, help="override the preset's training steps")
     pre.add_argument("--resume", action="store_true", help="continue an interrupted run from its last checkpoint")

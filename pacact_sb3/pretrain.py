@@ -308,6 +308,14 @@ PRESETS: dict[str, PretrainPreset] = {
                           scheduler={"type": "cosine_decay_with_warmup", "num_warmup_steps": 0,
                                      "num_decay_steps": 12_000, "peak_lr": 1e-4, "decay_lr": 1e-6},
                           ).with_policy(chunk_size=20),
+    # square_cpu for twice the steps, the cosine over all 24,000 (8.3 passes over the 600 demonstrations' frames;
+    # ~40 min on one shared thread). Measured on the 150 test episodes (results/SquareAssembly-v0/bc_levers/): BC
+    # 65.3% (78.7% executing 4 actions per chunk), and PAC-ACT from it with the zoo section unchanged 87.1% +- 0.8%
+    # over training seeds 22 / 32 / 42, against 81.2% +- 1.9% for nine final models from square_cpu's BC.
+    "square_cpu_24k": replace(CPU, name="square_cpu_24k", steps=24_000, episodes=600, save_freq=2_000,
+                              scheduler={"type": "cosine_decay_with_warmup", "num_warmup_steps": 0,
+                                         "num_decay_steps": 24_000, "peak_lr": 1e-4, "decay_lr": 1e-6},
+                              ).with_policy(chunk_size=20),
     # Tests: a few steps of a tiny transformer (the ResNet-18 backbone is the smallest ACT accepts).
     "tiny": PretrainPreset(
         name="tiny",
@@ -373,7 +381,8 @@ def pretrain(
 
     :param dataset_root: LeRobotDataset folder (v3, e.g. from ``pacact collect``); read offline.
     :param out_dir: checkpoint directory to create (``config.json``, ``model.safetensors``, processors).
-    :param preset: ``"paper"``, ``"cpu"``, ``"square_cpu"``, ``"tiny"`` or a :class:`PretrainPreset`.
+    :param preset: ``"paper"``, ``"cpu"``, ``"square_cpu"``, ``"square_cpu_24k"``, ``"tiny"`` or a
+        :class:`PretrainPreset`.
     :param repo_id: LeRobot repo id of the dataset (only a label offline; default ``local/<folder name>``).
     :param steps: total optimizer steps (default: the preset's); with ``resume`` the count continues.
     :param resume: continue from the newest training checkpoint of this ``out_dir``, with the policy,

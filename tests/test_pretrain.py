@@ -278,6 +278,13 @@ def test_square_cpu_decays_its_rate_over_its_own_steps():
     assert square.scheduler["num_decay_steps"] == square.steps  # the rate reaches decay_lr at the last step
 
 
+def test_square_cpu_24k_is_square_cpu_trained_twice_as_long():
+    square, long = get_preset("square_cpu"), get_preset("square_cpu_24k")
+    differs = {k for k, v in vars(long).items() if vars(square)[k] != v}
+    assert differs == {"name", "steps", "scheduler"} and long.steps == 24_000
+    assert long.scheduler == {**square.scheduler, "num_decay_steps": long.steps}
+
+
 def test_an_unknown_act_override_is_refused_by_name(state_dataset, tmp_path):
     typo = PRESETS["tiny"].with_policy(dim_modle=64)
     for build in (lambda: typo.act_config({}, {}), typo.lerobot_train_flags, lambda: typo.policy_value("dim_model"),

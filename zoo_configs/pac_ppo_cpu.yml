@@ -58,8 +58,10 @@ MetalTouch-Cross-v0:
     progress_state: true          # not in the paper: Cross revisits the centre (with --preset cpu_k20, README)
 
 # Square Assembly (robosuite NutAssemblySquare, OSC delta actions at 20 Hz, 500-step horizon), state-only:
-# pairs with `pacact pretrain --preset square_cpu` on a dataset recorded with cameras=(), the nut pose and handle_state
-# (`pacact collect --handle-state`; `pacact demo` records what this section observes).
+# pairs with `pacact pretrain --preset square_cpu_24k` (or square_cpu, half the steps) on a dataset recorded with
+# cameras=(), the nut pose and handle_state (`pacact collect --handle-state`; `pacact demo` records what this section
+# observes). From square_cpu_24k's BC this section scores 87.1% +- 0.8% (results/SquareAssembly-v0/bc_levers/), from
+# square_cpu's 81.2% +- 1.9%.
 # Measured figures: README, "Square Assembly"; results/SquareAssembly-v0/.
 SquareAssembly-v0:
   n_envs: 4                       # paper 16: 2 cores; 16 here measured no better at the same chunks (56.3% vs 58.0%,

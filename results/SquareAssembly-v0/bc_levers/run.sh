@@ -51,4 +51,6 @@ PY
 evaluate val_c4 4 "[1000]" 30
 evaluate test_c10 10 "[22, 32, 42]" 50
 evaluate test_c4 4 "[22, 32, 42]" 50
+# Added once rl.sh's final models were in: the BC executing 2 actions per chunk (the preset's BC scores 83.3% so).
+[ "$V" = 24k ] && evaluate test_c2 2 "[22, 32, 42]" 50
 echo DONE $V
