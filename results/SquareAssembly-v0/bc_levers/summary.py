@@ -9,11 +9,15 @@ import json
 import sys
 from pathlib import Path
 
+from scipy.stats import ttest_ind
+
 sys.path.insert(0, str(Path(__file__).parents[3] / "benchmarks"))
 from paired_success import mcnemar_p, paired, stage_seconds, success_rate, successes  # noqa: E402
 
 RUN, OUT = Path("runs/s46"), Path(__file__).parent
 REFERENCE = json.loads((OUT.parent / "c4_4.8e4" / "summary.json").read_text())["evaluations"]
+# The zoo preset's nine final models (2.4·10⁴ chunks) from square_cpu's BC, ../beta1_0_c4_run2/switch_rule.txt.
+CONTROL = [n / 150 for n in (122, 121, 123, 115, 123, 121, 123, 122, 126)]
 TEST_SEEDS = [seed * 10_000 + i for seed in (22, 32, 42) for i in range(50)]
 
 
@@ -27,19 +31,27 @@ def paired_with_reference(path: Path, reference: str) -> dict:
     return {"wins": wins, "losses": losses, "p": mcnemar_p(wins, losses)}
 
 
-def rl_summary(variant: str) -> dict:
+def rl_summary(variant: str, hard: list[int]) -> dict:
     """rl.sh's final models of one variant: test success per training seed, paired with that variant's BC."""
     run, final = RUN / f"rl_{variant}", {}
-    for seed in (22, 32, 42):
+    for seed in (22, 32, 42, 52, 62):  # 52 / 62: a second draw, run once 22 / 32 / 42 were in
         path = run / f"eval_final_s{seed}.json"
         if path.exists():
-            bcs = {label: RUN / f"eval_{variant}_test_{label}.json" for label in ("c10", "c4")}
-            final[str(seed)] = {"success": success_rate(path), "vs_reference_bc_c10": paired_with_reference(path, "bc"),
+            bcs = {label: RUN / f"eval_{variant}_test_{label}.json" for label in ("c10", "c4", "c2")}
+            final[str(seed)] = {"success": success_rate(path),
+                                "rl_hard_core_solved": sum(successes(path)[k] for k in hard),
+                                "vs_reference_bc_c10": paired_with_reference(path, "bc"),
                                 **{f"vs_bc_{label}": paired(bc, path) for label, bc in bcs.items() if bc.exists()}}
-    rates = [row["success"] for row in final.values()]
-    mean = sum(rates) / len(rates) if rates else None
-    return {"final": final, "mean": mean,
-            "std": (sum((r - mean) ** 2 for r in rates) / len(rates)) ** 0.5 if rates else None,  # population
+
+    def mean_std(seeds: tuple[str, ...]) -> dict:
+        rates = [final[seed]["success"] for seed in seeds if seed in final]
+        mean = sum(rates) / len(rates) if rates else None
+        std = (sum((r - mean) ** 2 for r in rates) / len(rates)) ** 0.5 if rates else None  # population
+        return {"seeds": [seed for seed in seeds if seed in final], "mean": mean, "std": std}
+
+    welch = ttest_ind([row["success"] for row in final.values()], CONTROL, equal_var=False) if final else None
+    return {"final": final, "issue_seeds": mean_std(("22", "32", "42")), "all_seeds": mean_std(tuple(final)),
+            "control_nine_models": {"success": CONTROL, "welch_p_all_seeds": float(welch.pvalue) if welch else None},
             "stage_seconds": stage_seconds(run / "wall.txt") if (run / "wall.txt").exists() else {}}
 
 
@@ -53,7 +65,7 @@ def main() -> None:
     reference_c4 = set(REFERENCE["bc_c4"]["successful_reset_seeds"])
     variants = {}
     for variant in ("24k", "cvae"):
-        evals = {label: RUN / f"eval_{variant}_{label}.json" for label in ("val_c4", "test_c10", "test_c4")}
+        evals = {label: RUN / f"eval_{variant}_{label}.json" for label in ("val_c4", "test_c10", "test_c4", "test_c2")}
         row = {label: sum(successes(path).values()) for label, path in evals.items() if path.exists()}
         if evals["test_c10"].exists():
             row["paired_c10_vs_reference"] = paired_with_reference(evals["test_c10"], "bc")
@@ -61,7 +73,7 @@ def main() -> None:
             row["paired_c4_vs_reference"] = paired_with_reference(evals["test_c4"], "bc_c4")
             row["rl_hard_core_solved_c4"] = sum(successes(evals["test_c4"])[seed] for seed in hard)
         variants[variant] = row
-    rl = {variant: rl_summary(variant) for variant in ("24k", "cvae") if (RUN / f"rl_{variant}").exists()}
+    rl = {variant: rl_summary(variant, hard) for variant in ("24k", "cvae") if (RUN / f"rl_{variant}").exists()}
     summary = {
         "env_id": "SquareAssembly-v0", "test_episodes": 150, "validation_episodes": 30, "validation_reset_seed": 1000,
         "reference": {"test_c10": len(REFERENCE["bc"]["successful_reset_seeds"]),
