@@ -31,10 +31,10 @@ def paired_with_reference(path: Path, reference: str) -> dict:
     return {"wins": wins, "losses": losses, "p": mcnemar_p(wins, losses)}
 
 
-def rl_summary(variant: str, hard: list[int]) -> dict:
-    """rl.sh's final models of one variant: test success per training seed, paired with that variant's BC."""
-    run, final = RUN / f"rl_{variant}", {}
-    for seed in (22, 32, 42, 52, 62):  # 52 / 62: a second draw, run once 22 / 32 / 42 were in
+def rl_summary(run: Path, variant: str, hard: list[int]) -> dict:
+    """The final models of one rl.sh / rl_c2.sh run: test success per training seed, paired with the BCs."""
+    final = {}
+    for seed in (22, 32, 42):
         path = run / f"eval_final_s{seed}.json"
         if path.exists():
             bcs = {label: RUN / f"eval_{variant}_test_{label}.json" for label in ("c10", "c4", "c2")}
@@ -50,8 +50,8 @@ def rl_summary(variant: str, hard: list[int]) -> dict:
         return {"seeds": [seed for seed in seeds if seed in final], "mean": mean, "std": std}
 
     welch = ttest_ind([row["success"] for row in final.values()], CONTROL, equal_var=False) if final else None
-    return {"final": final, "issue_seeds": mean_std(("22", "32", "42")), "all_seeds": mean_std(tuple(final)),
-            "control_nine_models": {"success": CONTROL, "welch_p_all_seeds": float(welch.pvalue) if welch else None},
+    return {"final": final, **mean_std(tuple(final)),
+            "control_nine_models": {"success": CONTROL, "welch_p": float(welch.pvalue) if welch else None},
             "stage_seconds": stage_seconds(run / "wall.txt") if (run / "wall.txt").exists() else {}}
 
 
@@ -73,7 +73,8 @@ def main() -> None:
             row["paired_c4_vs_reference"] = paired_with_reference(evals["test_c4"], "bc_c4")
             row["rl_hard_core_solved_c4"] = sum(successes(evals["test_c4"])[seed] for seed in hard)
         variants[variant] = row
-    rl = {variant: rl_summary(variant, hard) for variant in ("24k", "cvae") if (RUN / f"rl_{variant}").exists()}
+    runs = {"24k c4 (rl.sh)": RUN / "rl_24k", "24k c2 (rl_c2.sh)": RUN / "rl_24k_c2"}
+    rl = {name: rl_summary(run, "24k", hard) for name, run in runs.items() if run.exists()}
     summary = {
         "env_id": "SquareAssembly-v0", "test_episodes": 150, "validation_episodes": 30, "validation_reset_seed": 1000,
         "reference": {"test_c10": len(REFERENCE["bc"]["successful_reset_seeds"]),
