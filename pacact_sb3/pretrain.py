@@ -299,7 +299,8 @@ PRESETS: dict[str, PretrainPreset] = {
     # Square Assembly on 2 CPU cores (robosuite's delta actions at 20 Hz): the cpu preset with K=20 (c0=10 kept) on
     # 600 demonstrations for 12,000 steps (~36 min on one shared thread), the rate decaying from 1e-4 to 1e-6 along a
     # cosine over the 12,000 steps (a longer --steps holds 1e-6 after them). Measured on the 150 test episodes
-    # (README, "Square Assembly"): 63.3% (77.3% executing 2 actions per chunk, as the zoo section does), against
+    # (README, "Square Assembly"): 60.0% (76.0% executing 4 actions per chunk, as the zoo section does; an earlier
+    # build, session 33: 63.3%), against
     # 43.3% / 56.0% for two 6,000-step runs on the same 600 and 46.7-48.7% for 6,000 steps on 200 (the preset
     # until session 33). K=100 (5 s of deltas) did not fit: 1000 steps on 50 demonstrations gave 0/50. With a
     # constant rate two runs of the same seed scored 48.7% and 36.7%. Record without cameras, with the nut and
