@@ -34,7 +34,7 @@ def paired_with_reference(path: Path, reference: str) -> dict:
 def rl_summary(run: Path, variant: str, hard: list[int]) -> dict:
     """The final models of one rl.sh / rl_c2.sh run: test success per training seed, paired with the BCs."""
     final = {}
-    for seed in (22, 32, 42):
+    for seed in (22, 32, 42, 52, 62):  # 52 / 62: a second draw of rl.sh, started once 22 / 32 / 42 were in
         path = run / f"eval_final_s{seed}.json"
         if path.exists():
             bcs = {label: RUN / f"eval_{variant}_test_{label}.json" for label in ("c10", "c4", "c2")}
@@ -50,7 +50,7 @@ def rl_summary(run: Path, variant: str, hard: list[int]) -> dict:
         return {"seeds": [seed for seed in seeds if seed in final], "mean": mean, "std": std}
 
     welch = ttest_ind([row["success"] for row in final.values()], CONTROL, equal_var=False) if final else None
-    return {"final": final, **mean_std(tuple(final)),
+    return {"final": final, "issue_seeds": mean_std(("22", "32", "42")), "all_seeds": mean_std(tuple(final)),
             "control_nine_models": {"success": CONTROL, "welch_p": float(welch.pvalue) if welch else None},
             "stage_seconds": stage_seconds(run / "wall.txt") if (run / "wall.txt").exists() else {}}
 
