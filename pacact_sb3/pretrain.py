@@ -285,6 +285,20 @@ CPU = PretrainPreset(
     save_freq=100,
 )
 
+# Square Assembly on 2 CPU cores (robosuite's delta actions at 20 Hz): the cpu preset with K=20 (c0=10 kept) on
+# 600 demonstrations for 12,000 steps (~36 min on one shared thread), the rate decaying from 1e-4 to 1e-6 along a
+# cosine over the 12,000 steps (a longer --steps holds 1e-6 after them). Measured on the 150 test episodes
+# (README, "Square Assembly"): 60.0% (76.0% executing 4 actions per chunk, as the zoo section does; an earlier
+# build, session 33: 63.3%), against
+# 43.3% / 56.0% for two 6,000-step runs on the same 600 and 46.7-48.7% for 6,000 steps on 200 (the preset
+# until session 33). K=100 (5 s of deltas) did not fit: 1000 steps on 50 demonstrations gave 0/50. With a
+# constant rate two runs of the same seed scored 48.7% and 36.7%. Record without cameras, with the nut and
+# handle state (pacact collect --env SquareAssembly-v0 ... --cameras --environment-state --handle-state).
+SQUARE_CPU = replace(CPU, name="square_cpu", steps=12_000, episodes=600, save_freq=2_000,
+             scheduler={"type": "cosine_decay_with_warmup", "num_warmup_steps": 0,
+                        "num_decay_steps": 12_000, "peak_lr": 1e-4, "decay_lr": 1e-6},
+             ).with_policy(chunk_size=20)
+
 PRESETS: dict[str, PretrainPreset] = {
     "paper": PAPER,
     "cpu": CPU,
@@ -296,27 +310,13 @@ PRESETS: dict[str, PretrainPreset] = {
     # Cross", benchmarks/bc_diagnosis.py. The rate stays constant: square_cpu's cosine decay, tried here, scored lower
     # in 5 of 6 data-scaling cells (results/reproduce/data_scaling/cosine/).
     "cpu_k20": replace(CPU, name="cpu_k20", steps=2_500, save_freq=500).with_policy(chunk_size=20),
-    # Square Assembly on 2 CPU cores (robosuite's delta actions at 20 Hz): the cpu preset with K=20 (c0=10 kept) on
-    # 600 demonstrations for 12,000 steps (~36 min on one shared thread), the rate decaying from 1e-4 to 1e-6 along a
-    # cosine over the 12,000 steps (a longer --steps holds 1e-6 after them). Measured on the 150 test episodes
-    # (README, "Square Assembly"): 60.0% (76.0% executing 4 actions per chunk, as the zoo section does; an earlier
-    # build, session 33: 63.3%), against
-    # 43.3% / 56.0% for two 6,000-step runs on the same 600 and 46.7-48.7% for 6,000 steps on 200 (the preset
-    # until session 33). K=100 (5 s of deltas) did not fit: 1000 steps on 50 demonstrations gave 0/50. With a
-    # constant rate two runs of the same seed scored 48.7% and 36.7%. Record without cameras, with the nut and
-    # handle state (pacact collect --env SquareAssembly-v0 ... --cameras --environment-state --handle-state).
-    "square_cpu": replace(CPU, name="square_cpu", steps=12_000, episodes=600, save_freq=2_000,
-                          scheduler={"type": "cosine_decay_with_warmup", "num_warmup_steps": 0,
-                                     "num_decay_steps": 12_000, "peak_lr": 1e-4, "decay_lr": 1e-6},
-                          ).with_policy(chunk_size=20),
+    "square_cpu": SQUARE_CPU,
     # square_cpu for twice the steps, the cosine over all 24,000 (8.3 passes over the 600 demonstrations' frames;
     # ~40 min on one shared thread). Measured on the 150 test episodes (results/SquareAssembly-v0/bc_levers/): BC
     # 65.3% (78.7% executing 4 actions per chunk), and PAC-ACT from it with the zoo section unchanged 87.1% +- 0.8%
     # over training seeds 22 / 32 / 42, against 81.2% +- 1.9% for nine final models from square_cpu's BC.
-    "square_cpu_24k": replace(CPU, name="square_cpu_24k", steps=24_000, episodes=600, save_freq=2_000,
-                              scheduler={"type": "cosine_decay_with_warmup", "num_warmup_steps": 0,
-                                         "num_decay_steps": 24_000, "peak_lr": 1e-4, "decay_lr": 1e-6},
-                              ).with_policy(chunk_size=20),
+    "square_cpu_24k": replace(SQUARE_CPU, name="square_cpu_24k", steps=24_000,
+                              scheduler={**SQUARE_CPU.scheduler, "num_decay_steps": 24_000}),
     # Tests: a few steps of a tiny transformer (the ResNet-18 backbone is the smallest ACT accepts).
     "tiny": PretrainPreset(
         name="tiny",
