@@ -47,6 +47,11 @@ def paired(baseline: str | Path, other: str | Path) -> dict[str, float]:
     base, new = successes(baseline), successes(other)
     if new.keys() != base.keys():
         raise ValueError(f"{other} and {baseline} hold different test episodes")
+    return paired_episodes(base, new)
+
+
+def paired_episodes(base: dict[int, bool], new: dict[int, bool]) -> dict[str, float]:
+    """:func:`paired` on two reset seed -> success maps of the same episodes."""
     wins = sum(new[k] and not base[k] for k in base)
     losses = sum(base[k] and not new[k] for k in base)
     return {"wins": wins, "losses": losses, "p": mcnemar_p(wins, losses)}

@@ -8,11 +8,12 @@ import argparse
 import json
 import sys
 from pathlib import Path
+from statistics import mean, pstdev
 
 from scipy.stats import ttest_ind
 
 sys.path.insert(0, str(Path(__file__).parents[3] / "benchmarks"))
-from paired_success import mcnemar_p, paired, stage_seconds, success_rate, successes  # noqa: E402
+from paired_success import paired, paired_episodes, stage_seconds, success_rate, successes  # noqa: E402
 
 RUN, OUT = Path("runs/s46"), Path(__file__).parent
 REFERENCE = json.loads((OUT.parent / "c4_4.8e4" / "summary.json").read_text())["evaluations"]
@@ -26,9 +27,7 @@ def paired_with_reference(path: Path, reference: str) -> dict:
     ours, theirs = successes(path), set(REFERENCE[reference]["successful_reset_seeds"])
     if sorted(ours) != TEST_SEEDS:
         raise ValueError(f"{path} does not hold the 150 test episodes")
-    wins = sum(ok and seed not in theirs for seed, ok in ours.items())
-    losses = sum(not ok and seed in theirs for seed, ok in ours.items())
-    return {"wins": wins, "losses": losses, "p": mcnemar_p(wins, losses)}
+    return paired_episodes({seed: seed in theirs for seed in TEST_SEEDS}, ours)
 
 
 def rl_summary(run: Path, variant: str, hard: list[int]) -> dict:
@@ -45,9 +44,8 @@ def rl_summary(run: Path, variant: str, hard: list[int]) -> dict:
 
     def mean_std(seeds: tuple[str, ...]) -> dict:
         rates = [final[seed]["success"] for seed in seeds if seed in final]
-        mean = sum(rates) / len(rates) if rates else None
-        std = (sum((r - mean) ** 2 for r in rates) / len(rates)) ** 0.5 if rates else None  # population
-        return {"seeds": [seed for seed in seeds if seed in final], "mean": mean, "std": std}
+        return {"seeds": [seed for seed in seeds if seed in final], "mean": mean(rates) if rates else None,
+                "std": pstdev(rates) if rates else None}  # population, as the project reports
 
     welch = ttest_ind([row["success"] for row in final.values()], CONTROL, equal_var=False) if final else None
     return {"final": final, "issue_seeds": mean_std(("22", "32", "42")), "all_seeds": mean_std(tuple(final)),
