@@ -28,25 +28,8 @@ PY
   [ -e $M/model.safetensors ] || { echo "pretraining $V failed"; exit 1; }
   stamp pretrain_$V $t0
 fi
-evaluate() {  # label n_action_steps seed episodes
-  local out=$D/eval_${V}_$1.json ckpt=$M
-  [ -e $out ] && return
-  if [ "$2" != 10 ]; then
-    ckpt=${M}_c$2
-    [ -e $ckpt ] || { cp -r $M $ckpt && .venv/bin/python -c "
-import json; p = '$ckpt/config.json'; c = json.load(open(p)); c['n_action_steps'] = $2
-json.dump(c, open(p, 'w'), indent=4)"; }
-  fi
-  local t0=$(date +%s)
-  .venv/bin/python - <<PY
-import json, torch
-torch.set_num_threads(1)
-from pacact_sb3.evaluation.rollout import evaluate
-from pacact_sb3.evaluation.runners import LeRobotACTRunner
-r = evaluate(LeRobotACTRunner("$ckpt", name="BC $V c$2"), "SquareAssembly-v0", seeds=$3, episodes=$4, progress=False)
-open("$out.tmp", "w").write(json.dumps(r.to_dict()))
-PY
-  mv $out.tmp $out && stamp eval_${V}_$1 $t0
+evaluate() {  # label n_action_steps seeds episodes (../evaluate_bc.sh; the copies at c = 4 / 2: ${M}_c4, ${M}_c2)
+  bash results/SquareAssembly-v0/evaluate_bc.sh $M $2 $D/eval_${V}_$1.json "BC $V c$2" "$3" $4
 }
 evaluate val_c4 4 "[1000]" 30
 evaluate test_c10 10 "[22, 32, 42]" 50
