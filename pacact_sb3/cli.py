@@ -389,7 +389,8 @@ def build_parser() -> argparse.ArgumentParser:
         ),
     )
     demo.add_argument("--env", default=defaults.env_id,
-                      help="MetalTouch-{Contour,Diamond,Cross}-v0; SquareAssembly-v0 with --pretrain-preset square_cpu")
+                      help="MetalTouch-{Contour,Diamond,Cross}-v0; SquareAssembly-v0 with --pretrain-preset "
+                           "square_cpu_24k")
     demo.add_argument("--out", default="runs/demo", help="run folder")
     demo.add_argument("--results", default=None, metavar="DIR",
                       help="also copy the report, summary.json and plots to DIR/<env id>/ (e.g. results)")

@@ -159,12 +159,13 @@ TINY = Budget(
 )
 
 # 2 CPU cores: the presets the project measured (state-only ACT, zoo_configs/pac_ppo_cpu.yml; Diamond and Cross
-# cpu_k20 with the touched regions in the state), the paper's seeds and its 150 test episodes.
+# cpu_k20 with the touched regions in the state; Square square_cpu_24k, results/SquareAssembly-v0/), the paper's
+# seeds and its 150 test episodes.
 CPU_BUDGET = Budget(
     name="cpu",
     zoo_config="pac_ppo_cpu.yml",
     tasks=(CONTOUR, DIAMOND, CROSS, SQUARE),
-    pretrain_presets={CONTOUR: "cpu", DIAMOND: "cpu_k20", CROSS: "cpu_k20", SQUARE: "square_cpu"},
+    pretrain_presets={CONTOUR: "cpu", DIAMOND: "cpu_k20", CROSS: "cpu_k20", SQUARE: "square_cpu_24k"},
     demonstrations=None,
     pretrain_steps=None,
     diffusion_preset="cpu",
