@@ -3,7 +3,8 @@
 # every c = 4 RL variant since session 35). One change each against the preset's BC (square_cpu, 12,000 steps,
 # cosine 1e-4 -> 1e-6, training seed 0, on the demo's 600 demonstrations: 60.0% at c0 = 10, 76.0% at c = 4):
 #   24k:  24,000 steps, the cosine over 24,000 (8.3 passes over the 92,578 frames instead of 4.1);
-#   cvae: LeRobot's CVAE on (use_vae True, its default KL weight 10; PAC-ACT and LeRobot's inference use z = 0).
+#   cvae: LeRobot's CVAE on (use_vae True, its default KL weight 10; PAC-ACT and LeRobot's inference use z = 0);
+#   36k:  (session 47, after 24k had improved the BC at every execution) 36,000 steps, the cosine over 36,000.
 # The data: `pacact demo ... --until collect` into runs/s46 (record_dataset seed 0, as the demo; the preset's
 # 600 demonstrations). Usage: run.sh VARIANT (train, then evaluate), two variants at a time.
 # Evaluations (deterministic, limit 500): the 30 validation episodes at c = 4 (reset seeds 1000·10⁴ + i, the
@@ -21,6 +22,7 @@ sq = PRESETS["square_cpu"]
 variants = {
     "24k": replace(sq, name="square_cpu_24k", steps=24_000, scheduler={**sq.scheduler, "num_decay_steps": 24_000}),
     "cvae": replace(sq, name="square_cpu_cvae").with_policy(use_vae=True),
+    "36k": replace(sq, name="square_cpu_36k", steps=36_000, scheduler={**sq.scheduler, "num_decay_steps": 36_000}),
 }
 pretrain("$D/dataset", "$M", preset=variants["$V"], resume=True, seed=0, num_threads=1, progress=False,
          log_dir="$D/tb_$V")
@@ -35,5 +37,5 @@ evaluate val_c4 4 "[1000]" 30
 evaluate test_c10 10 "[22, 32, 42]" 50
 evaluate test_c4 4 "[22, 32, 42]" 50
 # Added once rl.sh's final models were in: the BC executing 2 actions per chunk (the preset's BC scores 83.3% so).
-[ "$V" = 24k ] && evaluate test_c2 2 "[22, 32, 42]" 50
+[ "$V" != cvae ] && evaluate test_c2 2 "[22, 32, 42]" 50
 echo DONE $V
