@@ -1,0 +1,84 @@
+"""Square's BC against its data and its pretraining length, from the evaluations on record (150 test episodes,
+deterministic, limit 500; no new episodes), with PAC-ACT's final models beside the BCs they start from::
+
+    .venv/bin/python results/SquareAssembly-v0/bc_scaling/plot.py   # -> bc_scaling.png, bc_scaling.json
+
+Left: BC success (c0 = 10, as LeRobot runs it) against the number of demonstrations at 6,000 pretraining steps
+(../demonstrations_600/). Right: the 600-demonstration BC against its pretraining steps (the cosine over all of
+them, training seed 0; the second 6,000-step seed and session 31's 12,000-step build as open markers) executing
+c0 = 10, 4 or 2 actions per chunk, and PAC-ACT's final models at c = 4 (mean ± std over training seeds) from the
+12,000- and 24,000-step BCs.
+"""
+
+import json
+from pathlib import Path
+from statistics import mean, pstdev
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+SQUARE = Path(__file__).parents[1]
+OUT = Path(__file__).parent
+
+
+def load(name: str) -> dict:
+    return json.loads((SQUARE / name / "summary.json").read_text()) if name else json.loads(
+        (SQUARE / "summary.json").read_text())
+
+
+def collect() -> dict:
+    demos, bc12, ref, horizon, levers, demo = (load("demonstrations_600"), load("bc600_12k"), load("c4_4.8e4"),
+                                               load("execution_horizon"), load("bc_levers"), load(""))
+    by_demos = {int(key.split()[0]): value for key, value in demos["bc_success_by_demonstrations"].items()}
+    steps = {6_000: {"c0=10": demos["bc_success"]}, 12_000: {"c0=10": ref["bc_success"], "c4": ref["bc_c4_success"],
+                                                            "c2": horizon["test"]["BC c2"]}}
+    for variant, n in (("24k", 24_000), ("36k", 36_000)):
+        row = levers["variants"].get(variant, {})
+        pairs = (("c0=10", "test_c10"), ("c4", "test_c4"), ("c2", "test_c2"))
+        steps[n] = {label: row[key] / 150 for label, key in pairs if key in row}
+    seed_1 = bc12["bc_test_success"]["6000 steps, seed 1 (runs/s31/bc600_s1)"]
+    others = {"6,000 steps, training seed 1": [6_000, seed_1],
+              "12,000 steps, session 31's build": [12_000, bc12["bc_success"]]}
+    nine = levers["pac_act"]["24k c4 (rl.sh)"]["control_nine_models"]["success"]
+    final = list(demo["final_success"].values())
+    pac_act = {12_000: [mean(nine), pstdev(nine), len(nine)], 24_000: [mean(final), pstdev(final), len(final)]}
+    return {"bc_by_demonstrations_6000_steps": by_demos, "bc_by_steps_600_demonstrations": steps,
+            "bc_other_runs": others, "pac_act_c4_final_by_bc_steps": pac_act,
+            "sources": ["../demonstrations_600", "../bc600_12k", "../c4_4.8e4", "../execution_horizon",
+                        "../bc_levers", "../summary.json (the demo_24k report)"]}
+
+
+def plot(data: dict) -> None:
+    fig, (left, right) = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
+    demos = data["bc_by_demonstrations_6000_steps"]
+    left.plot(list(demos), [100 * v for v in demos.values()], "o-", color="tab:gray", label="BC, c0 = 10")
+    left.set(xlabel="demonstrations", ylabel="test success (%)", title="6,000 pretraining steps", ylim=(0, 100))
+    left.legend(loc="lower right")
+    steps = data["bc_by_steps_600_demonstrations"]
+    for label, color, legend in (("c0=10", "tab:gray", "c0 = 10"), ("c4", "tab:blue", "c = 4"),
+                                 ("c2", "tab:green", "c = 2")):
+        xs = [n for n in steps if label in steps[n]]
+        right.plot(xs, [100 * steps[n][label] for n in xs], "o-", color=color, label=f"BC executing {legend}")
+    for n, value in data["bc_other_runs"].values():
+        right.plot(n, 100 * value, "o", mfc="none", color="tab:gray")
+    pac = data["pac_act_c4_final_by_bc_steps"]
+    right.errorbar(list(pac), [100 * v[0] for v in pac.values()], yerr=[100 * v[1] for v in pac.values()], fmt="s",
+                   color="tab:red", capsize=4, label="PAC-ACT final models (c = 4), mean ± std")
+    right.set(xlabel="BC pretraining steps (600 demonstrations)", title="600 demonstrations")
+    right.legend(loc="lower right", fontsize=8)
+    fig.suptitle("SquareAssembly-v0: BC and PAC-ACT, 150 test episodes")
+    fig.tight_layout()
+    fig.savefig(OUT / "bc_scaling.png", dpi=110)
+
+
+def main() -> None:
+    data = collect()
+    (OUT / "bc_scaling.json").write_text(json.dumps(data, indent=1) + "\n")
+    plot(data)
+    print(json.dumps(data, indent=1))
+
+
+if __name__ == "__main__":
+    main()
