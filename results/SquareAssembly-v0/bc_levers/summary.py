@@ -56,13 +56,14 @@ def rl_summary(run: Path, variant: str, hard: list[int]) -> dict:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--commit", required=True, help="the commit whose code trained and evaluated the BCs")
+    parser.add_argument("--commit-36k", default=None, help="the commit of the 36k variant (session 47)")
     args = parser.parse_args()
     # The RL ceiling's hard core here: test episodes failed by all three preset PAC-ACT models of the reference BC.
     rl_models = [set(REFERENCE[f"24k_s{seed}"]["successful_reset_seeds"]) for seed in (22, 32, 42)]
     hard = [seed for seed in TEST_SEEDS if not any(seed in solved for solved in rl_models)]
     reference_c4 = set(REFERENCE["bc_c4"]["successful_reset_seeds"])
     variants = {}
-    for variant in ("24k", "cvae"):
+    for variant in ("24k", "cvae", "36k"):
         evals = {label: RUN / f"eval_{variant}_{label}.json" for label in ("val_c4", "test_c10", "test_c4", "test_c2")}
         row = {label: sum(successes(path).values()) for label, path in evals.items() if path.exists()}
         if evals["test_c10"].exists():
@@ -70,6 +71,9 @@ def main() -> None:
         if evals["test_c4"].exists():
             row["paired_c4_vs_reference"] = paired_with_reference(evals["test_c4"], "bc_c4")
             row["rl_hard_core_solved_c4"] = sum(successes(evals["test_c4"])[seed] for seed in hard)
+        if variant == "36k":  # one change more: 36,000 steps against 24,000, the same episodes
+            row["paired_vs_24k"] = {label: paired(RUN / f"eval_24k_{label}.json", path)
+                                    for label, path in evals.items() if path.exists() and label != "val_c4"}
         variants[variant] = row
     runs = {"24k c4 (rl.sh)": RUN / "rl_24k", "24k c2 (rl_c2.sh)": RUN / "rl_24k_c2"}
     rl = {name: rl_summary(run, "24k", hard) for name, run in runs.items() if run.exists()}
@@ -84,8 +88,8 @@ def main() -> None:
         "pac_act": rl,
         "stage_seconds": stage_seconds(RUN / "wall.txt"),
         "command": "pacact demo --env SquareAssembly-v0 --out runs/s46 --demonstrations 600 --pretrain-preset "
-                   "square_cpu --until collect; run.sh 24k & run.sh cvae; summary.py",
-        "commit": args.commit, "machine": {"cpu_cores": 2, "gpu": None},
+                   "square_cpu --until collect; run.sh 24k & run.sh cvae; (session 47) run.sh 36k; summary.py",
+        "commit": args.commit, "commit_36k": args.commit_36k, "machine": {"cpu_cores": 2, "gpu": None},
     }
     (OUT / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     print(json.dumps(summary, indent=2))
