@@ -5,6 +5,11 @@
 # training seeds 22 / 32 / 42, 2.4·10⁴ chunks, final models on the 150 test episodes; the other variant stays a
 # BC-level result. Compared with the preset's nine final models of the reference BC at this budget (81.2% ± 1.9%)
 # and the issue's targets (every seed above its BC; mean >= 80% and >= its BC + 25 points).
+# Session 48, written before any of its models existed: the 36k BC too (rl.sh 36k 22 32 42, then 52 62 as time
+# allows), the same preset unchanged. The question: does the final success follow the BC it starts from (36k above
+# 24k at c0 = 10 and on validation, below it at c = 2)? Compared with the 24k BC's five final models (88.0% +- 1.5%,
+# Welch), with its own BC at c0 = 10 / c = 4 / c = 2 (exact McNemar per seed) and the issue's targets (BC + 25 for
+# the 36k BC: 96.3%). Whatever the outcome, square_cpu_24k stays the preset (36k's BC is above the 40-70% band).
 # Usage: rl.sh VARIANT SEED...   (two lanes at a time)
 set -uo pipefail
 cd "$(dirname "$0")/../../.."

@@ -20,7 +20,7 @@ from dataclasses import replace
 from pacact_sb3.pretrain import PRESETS, pretrain
 sq = PRESETS["square_cpu"]
 variants = {
-    "24k": replace(sq, name="square_cpu_24k", steps=24_000, scheduler={**sq.scheduler, "num_decay_steps": 24_000}),
+    "24k": PRESETS["square_cpu_24k"],  # 24,000 steps, the cosine over 24,000 (the preset since session 47)
     "cvae": replace(sq, name="square_cpu_cvae").with_policy(use_vae=True),
     "36k": replace(sq, name="square_cpu_36k", steps=36_000, scheduler={**sq.scheduler, "num_decay_steps": 36_000}),
 }
