@@ -23,14 +23,13 @@ SQUARE = Path(__file__).parents[1]
 OUT = Path(__file__).parent
 
 
-def load(name: str) -> dict:
-    return json.loads((SQUARE / name / "summary.json").read_text()) if name else json.loads(
-        (SQUARE / "summary.json").read_text())
+def load(folder: Path) -> dict:
+    return json.loads((folder / "summary.json").read_text())
 
 
 def collect() -> dict:
-    demos, bc12, ref, horizon, levers, demo = (load("demonstrations_600"), load("bc600_12k"), load("c4_4.8e4"),
-                                               load("execution_horizon"), load("bc_levers"), load(""))
+    demos, bc12, ref, horizon, levers, demo = (load(SQUARE / name) for name in (
+        "demonstrations_600", "bc600_12k", "c4_4.8e4", "execution_horizon", "bc_levers", ""))
     by_demos = {int(key.split()[0]): value for key, value in demos["bc_success_by_demonstrations"].items()}
     steps = {6_000: {"c0=10": demos["bc_success"]}, 12_000: {"c0=10": ref["bc_success"], "c4": ref["bc_c4_success"],
                                                             "c2": horizon["test"]["BC c2"]}}
