@@ -75,8 +75,17 @@ def main() -> None:
             row["paired_vs_24k"] = {label: paired(RUN / f"eval_24k_{label}.json", path)
                                     for label, path in evals.items() if path.exists() and label != "val_c4"}
         variants[variant] = row
-    runs = {"24k c4 (rl.sh)": RUN / "rl_24k", "24k c2 (rl_c2.sh)": RUN / "rl_24k_c2"}
-    rl = {name: rl_summary(run, "24k", hard) for name, run in runs.items() if run.exists()}
+    runs = {"24k c4 (rl.sh)": (RUN / "rl_24k", "24k"), "24k c2 (rl_c2.sh)": (RUN / "rl_24k_c2", "24k"),
+            "36k c4 (rl.sh, session 48)": (RUN / "rl_36k", "36k")}
+    rl = {name: rl_summary(run, variant, hard) for name, (run, variant) in runs.items()
+          if any(run.glob("eval_final_s*.json"))}
+    if "36k c4 (rl.sh, session 48)" in rl:  # rl.sh's session-48 rule: against the 24k BC's final models
+        models_24k, models_36k = (rl[name]["final"] for name in ("24k c4 (rl.sh)", "36k c4 (rl.sh, session 48)"))
+        rl["36k c4 (rl.sh, session 48)"]["vs_24k_models"] = {
+            "welch_p": float(ttest_ind([r["success"] for r in models_36k.values()],
+                                       [r["success"] for r in models_24k.values()], equal_var=False).pvalue),
+            "same_seed": {seed: paired(RUN / "rl_24k" / f"eval_final_s{seed}.json",
+                                       RUN / "rl_36k" / f"eval_final_s{seed}.json") for seed in models_36k}}
     summary = {
         "env_id": "SquareAssembly-v0", "test_episodes": 150, "validation_episodes": 30, "validation_reset_seed": 1000,
         "reference": {"test_c10": len(REFERENCE["bc"]["successful_reset_seeds"]),
@@ -88,7 +97,8 @@ def main() -> None:
         "pac_act": rl,
         "stage_seconds": stage_seconds(RUN / "wall.txt"),
         "command": "pacact demo --env SquareAssembly-v0 --out runs/s46 --demonstrations 600 --pretrain-preset "
-                   "square_cpu --until collect; run.sh 24k & run.sh cvae; (session 47) run.sh 36k; summary.py",
+                   "square_cpu --until collect; run.sh 24k & run.sh cvae; (session 47) run.sh 36k; (session 48) "
+                   "rl.sh 36k; summary.py",
         "commit": args.commit, "commit_36k": args.commit_36k, "machine": {"cpu_cores": 2, "gpu": None},
     }
     (OUT / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
