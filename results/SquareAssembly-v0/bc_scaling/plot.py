@@ -7,7 +7,7 @@ Left: BC success (c0 = 10, as LeRobot runs it) against the number of demonstrati
 (../demonstrations_600/). Right: the 600-demonstration BC against its pretraining steps (the cosine over all of
 them, training seed 0; the second 6,000-step seed and session 31's 12,000-step build as open markers) executing
 c0 = 10, 4 or 2 actions per chunk, and PAC-ACT's final models at c = 4 (mean ± std over training seeds) from the
-12,000- and 24,000-step BCs.
+12,000-, 24,000- and (session 48) 36,000-step BCs.
 """
 
 import json
@@ -43,6 +43,10 @@ def collect() -> dict:
     nine = levers["pac_act"]["24k c4 (rl.sh)"]["control_nine_models"]["success"]
     final = list(demo["final_success"].values())
     pac_act = {12_000: [mean(nine), pstdev(nine), len(nine)], 24_000: [mean(final), pstdev(final), len(final)]}
+    from_36k = levers["pac_act"].get("36k c4 (rl.sh, session 48)", {}).get("final", {})
+    rates = [from_36k[seed]["success"] for seed in ("22", "32", "42") if seed in from_36k]
+    if rates:  # session 48: the same zoo section from the 36k BC, training seeds 22 / 32 / 42
+        pac_act[36_000] = [mean(rates), pstdev(rates), len(rates)]
     return {"bc_by_demonstrations_6000_steps": by_demos, "bc_by_steps_600_demonstrations": steps,
             "bc_other_runs": others, "pac_act_c4_final_by_bc_steps": pac_act,
             "sources": ["../demonstrations_600", "../bc600_12k", "../c4_4.8e4", "../execution_horizon",
