@@ -6,12 +6,13 @@
 #   cvae: LeRobot's CVAE on (use_vae True, its default KL weight 10; PAC-ACT and LeRobot's inference use z = 0);
 #   36k:  (session 47, after 24k had improved the BC at every execution) 36,000 steps, the cosine over 36,000.
 # The data: `pacact demo ... --until collect` into runs/s46 (record_dataset seed 0, as the demo; the preset's
-# 600 demonstrations). Usage: run.sh VARIANT (train, then evaluate), two variants at a time.
+# 600 demonstrations). Usage: run.sh VARIANT [SEED] (train, then evaluate), two variants at a time. SEED (default
+# 0) the pretraining seed; another seed's files are named VARIANT_sSEED (session 48: 24k seed 1, the BC's spread).
 # Evaluations (deterministic, limit 500): the 30 validation episodes at c = 4 (reset seeds 1000·10⁴ + i, the
 # demo's validation; the preset's BC 19 / 30), then the 150 test episodes at c0 = 10 and at c = 4.
 set -uo pipefail
 cd "$(dirname "$0")/../../.."; export OMP_NUM_THREADS=1 MKL_NUM_THREADS=1 HF_HUB_OFFLINE=1
-D=runs/s46; V=$1; M=$D/bc_$V
+D=runs/s46; V=$1; SEED=${2:-0}; N=$V; [ "$SEED" != 0 ] && N=${V}_s$SEED; M=$D/bc_$N
 stamp() { echo "WALL $1 $(( $(date +%s) - $2 )) s" >> $D/wall.txt; }
 if [ ! -e $M/model.safetensors ]; then
   t0=$(date +%s)
@@ -24,18 +25,18 @@ variants = {
     "cvae": replace(sq, name="square_cpu_cvae").with_policy(use_vae=True),
     "36k": replace(sq, name="square_cpu_36k", steps=36_000, scheduler={**sq.scheduler, "num_decay_steps": 36_000}),
 }
-pretrain("$D/dataset", "$M", preset=variants["$V"], resume=True, seed=0, num_threads=1, progress=False,
-         log_dir="$D/tb_$V")
+pretrain("$D/dataset", "$M", preset=variants["$V"], resume=True, seed=$SEED, num_threads=1, progress=False,
+         log_dir="$D/tb_$N")
 PY
-  [ -e $M/model.safetensors ] || { echo "pretraining $V failed"; exit 1; }
-  stamp pretrain_$V $t0
+  [ -e $M/model.safetensors ] || { echo "pretraining $N failed"; exit 1; }
+  stamp pretrain_$N $t0
 fi
 evaluate() {  # label n_action_steps seeds episodes (../evaluate_bc.sh; the copies at c = 4 / 2: ${M}_c4, ${M}_c2)
-  bash results/SquareAssembly-v0/evaluate_bc.sh $M $2 $D/eval_${V}_$1.json "BC $V c$2" "$3" $4
+  bash results/SquareAssembly-v0/evaluate_bc.sh $M $2 $D/eval_${N}_$1.json "BC $N c$2" "$3" $4
 }
 evaluate val_c4 4 "[1000]" 30
 evaluate test_c10 10 "[22, 32, 42]" 50
 evaluate test_c4 4 "[22, 32, 42]" 50
 # Added once rl.sh's final models were in: the BC executing 2 actions per chunk (the preset's BC scores 83.3% so).
 [ "$V" != cvae ] && evaluate test_c2 2 "[22, 32, 42]" 50
-echo DONE $V
+echo DONE $N
