@@ -61,7 +61,7 @@ MetalTouch-Cross-v0:
 # pairs with `pacact pretrain --preset square_cpu_24k` (or square_cpu, half the steps) on a dataset recorded with
 # cameras=(), the nut pose and handle_state (`pacact collect --handle-state`; `pacact demo` records what this section
 # observes). From square_cpu_24k's BC this section scores 87.1% +- 0.8% (results/SquareAssembly-v0/bc_levers/), from
-# square_cpu's 81.2% +- 1.9%.
+# square_cpu's 81.2% +- 1.9%, from a BC pretrained 36,000 steps (71.3%, above issue 13's BC band) 92.2% +- 0.8%.
 # Measured figures: README, "Square Assembly"; results/SquareAssembly-v0/.
 SquareAssembly-v0:
   n_envs: 4                       # paper 16: 2 cores; 16 here measured no better at the same chunks (56.3% vs 58.0%,
