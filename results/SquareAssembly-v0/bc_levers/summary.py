@@ -63,7 +63,7 @@ def main() -> None:
     hard = [seed for seed in TEST_SEEDS if not any(seed in solved for solved in rl_models)]
     reference_c4 = set(REFERENCE["bc_c4"]["successful_reset_seeds"])
     variants = {}
-    for variant in ("24k", "cvae", "36k"):
+    for variant in ("24k", "cvae", "36k", "24k_s1", "24k_s2"):  # 24k_sN: run.sh 24k N, another pretraining seed
         evals = {label: RUN / f"eval_{variant}_{label}.json" for label in ("val_c4", "test_c10", "test_c4", "test_c2")}
         row = {label: sum(successes(path).values()) for label, path in evals.items() if path.exists()}
         if evals["test_c10"].exists():
@@ -71,10 +71,11 @@ def main() -> None:
         if evals["test_c4"].exists():
             row["paired_c4_vs_reference"] = paired_with_reference(evals["test_c4"], "bc_c4")
             row["rl_hard_core_solved_c4"] = sum(successes(evals["test_c4"])[seed] for seed in hard)
-        if variant == "36k":  # one change more: 36,000 steps against 24,000, the same episodes
+        if row and variant not in ("24k", "cvae"):  # against 24k: 36,000 steps or another seed, the same episodes
             row["paired_vs_24k"] = {label: paired(RUN / f"eval_24k_{label}.json", path)
                                     for label, path in evals.items() if path.exists() and label != "val_c4"}
-        variants[variant] = row
+        if row:
+            variants[variant] = row
     runs = {"24k c4 (rl.sh)": (RUN / "rl_24k", "24k"), "24k c2 (rl_c2.sh)": (RUN / "rl_24k_c2", "24k"),
             "36k c4 (rl.sh, session 48)": (RUN / "rl_36k", "36k")}
     rl = {name: rl_summary(run, variant, hard) for name, (run, variant) in runs.items()
@@ -98,7 +99,7 @@ def main() -> None:
         "stage_seconds": stage_seconds(RUN / "wall.txt"),
         "command": "pacact demo --env SquareAssembly-v0 --out runs/s46 --demonstrations 600 --pretrain-preset "
                    "square_cpu --until collect; run.sh 24k & run.sh cvae; (session 47) run.sh 36k; (session 48) "
-                   "rl.sh 36k; summary.py",
+                   "rl.sh 36k, run.sh 24k 1, run.sh 24k 2; summary.py",
         "commit": args.commit, "commit_36k": args.commit_36k, "machine": {"cpu_cores": 2, "gpu": None},
     }
     (OUT / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
