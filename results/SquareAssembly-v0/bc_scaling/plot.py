@@ -5,9 +5,9 @@ deterministic, limit 500; no new episodes), with PAC-ACT's final models beside t
 
 Left: BC success (c0 = 10, as LeRobot runs it) against the number of demonstrations at 6,000 pretraining steps
 (../demonstrations_600/). Right: the 600-demonstration BC against its pretraining steps (the cosine over all of
-them, training seed 0; the second 6,000-step seed and session 31's 12,000-step build as open markers) executing
-c0 = 10, 4 or 2 actions per chunk, and PAC-ACT's final models at c = 4 (mean ± std over training seeds) from the
-12,000-, 24,000- and (session 48) 36,000-step BCs.
+them, training seed 0; the other 6,000- and 24,000-step seeds and session 31's 12,000-step build as open markers)
+executing c0 = 10, 4 or 2 actions per chunk, and PAC-ACT's final models at c = 4 (mean ± std over training seeds)
+from the 12,000-, 24,000- and (session 48) 36,000-step BCs.
 """
 
 import json
@@ -40,6 +40,10 @@ def collect() -> dict:
     seed_1 = bc12["bc_test_success"]["6000 steps, seed 1 (runs/s31/bc600_s1)"]
     others = {"6,000 steps, training seed 1": [6_000, seed_1],
               "12,000 steps, session 31's build": [12_000, bc12["bc_success"]]}
+    for seed in (1, 2):  # session 48: the 24,000-step BC's other pretraining seeds (bc_levers/run.sh 24k SEED)
+        row = levers["variants"].get(f"24k_s{seed}", {})
+        if "test_c10" in row:
+            others[f"24,000 steps, training seed {seed}"] = [24_000, row["test_c10"] / 150]
     nine = levers["pac_act"]["24k c4 (rl.sh)"]["control_nine_models"]["success"]
     final = list(demo["final_success"].values())
     pac_act = {12_000: [mean(nine), pstdev(nine), len(nine)], 24_000: [mean(final), pstdev(final), len(final)]}
