@@ -99,7 +99,7 @@ def main() -> None:
         "stage_seconds": stage_seconds(RUN / "wall.txt"),
         "command": "pacact demo --env SquareAssembly-v0 --out runs/s46 --demonstrations 600 --pretrain-preset "
                    "square_cpu --until collect; run.sh 24k & run.sh cvae; (session 47) run.sh 36k; (session 48) "
-                   "rl.sh 36k, run.sh 24k 1, run.sh 24k 2; summary.py",
+                   "rl.sh 36k, run.sh 24k 1; summary.py",
         "commit": args.commit, "commit_36k": args.commit_36k, "machine": {"cpu_cores": 2, "gpu": None},
     }
     (OUT / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
