@@ -19,6 +19,7 @@ RUN, OUT = Path("runs/s46"), Path(__file__).parent
 REFERENCE = json.loads((OUT.parent / "c4_4.8e4" / "summary.json").read_text())["evaluations"]
 # The zoo preset's nine final models (2.4·10⁴ chunks) from square_cpu's BC, ../beta1_0_c4_run2/switch_rule.txt.
 CONTROL = [n / 150 for n in (122, 121, 123, 115, 123, 121, 123, 122, 126)]
+FROM_36K = "36k c4 (rl.sh, session 48)"  # the PAC-ACT runs from the 36k BC (session 48's rule in rl.sh)
 TEST_SEEDS = [seed * 10_000 + i for seed in (22, 32, 42) for i in range(50)]
 
 
@@ -77,12 +78,12 @@ def main() -> None:
         if row:
             variants[variant] = row
     runs = {"24k c4 (rl.sh)": (RUN / "rl_24k", "24k"), "24k c2 (rl_c2.sh)": (RUN / "rl_24k_c2", "24k"),
-            "36k c4 (rl.sh, session 48)": (RUN / "rl_36k", "36k")}
+            FROM_36K: (RUN / "rl_36k", "36k")}
     rl = {name: rl_summary(run, variant, hard) for name, (run, variant) in runs.items()
           if any(run.glob("eval_final_s*.json"))}
-    if "36k c4 (rl.sh, session 48)" in rl:  # rl.sh's session-48 rule: against the 24k BC's final models
-        models_24k, models_36k = (rl[name]["final"] for name in ("24k c4 (rl.sh)", "36k c4 (rl.sh, session 48)"))
-        rl["36k c4 (rl.sh, session 48)"]["vs_24k_models"] = {
+    if FROM_36K in rl:  # rl.sh's session-48 rule: against the 24k BC's final models
+        models_24k, models_36k = (rl[name]["final"] for name in ("24k c4 (rl.sh)", FROM_36K))
+        rl[FROM_36K]["vs_24k_models"] = {
             "welch_p": float(ttest_ind([r["success"] for r in models_36k.values()],
                                        [r["success"] for r in models_24k.values()], equal_var=False).pvalue),
             "same_seed": {seed: paired(RUN / "rl_24k" / f"eval_final_s{seed}.json",
