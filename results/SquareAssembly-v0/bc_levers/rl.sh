@@ -10,6 +10,13 @@
 # 24k at c0 = 10 and on validation, below it at c = 2)? Compared with the 24k BC's five final models (88.0% +- 1.5%,
 # Welch), with its own BC at c0 = 10 / c = 4 / c = 2 (exact McNemar per seed) and the issue's targets (BC + 25 for
 # the 36k BC: 96.3%). Whatever the outcome, square_cpu_24k stays the preset (36k's BC is above the 40-70% band).
+# Session 49, written before any of its models existed: the 24k BC of pretraining seed 1 (rl.sh 24k_s1 22 32 42:
+# BC=runs/s46/bc_24k_s1, 70.0 / 76.7 / 82.7% at c0 = 10 / c = 4 / c = 2 against seed 0's 65.3 / 78.7 / 90.0%), the
+# same preset unchanged. The question: at the same pretraining length, do the final models follow the BC's best
+# execution (then below seed 0's, ~85%) or its c0 = 10 figure (then above)? Compared with the seed-0 BC's models of
+# the same training seeds (exact McNemar) and its five (88.0% +- 1.5%, Welch), with its own BC at the three
+# horizons, and the issue's targets (its BC + 25: 95.0%). square_cpu_24k with seed 0 stays the preset whatever the
+# outcome (choosing the BC's seed by its post-training result would choose on the test episodes).
 # Usage: rl.sh VARIANT SEED...   (two lanes at a time)
 set -uo pipefail
 cd "$(dirname "$0")/../../.."
