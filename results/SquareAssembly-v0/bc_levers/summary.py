@@ -20,6 +20,7 @@ REFERENCE = json.loads((OUT.parent / "c4_4.8e4" / "summary.json").read_text())["
 # The zoo preset's nine final models (2.4·10⁴ chunks) from square_cpu's BC, ../beta1_0_c4_run2/switch_rule.txt.
 CONTROL = [n / 150 for n in (122, 121, 123, 115, 123, 121, 123, 122, 126)]
 FROM_36K = "36k c4 (rl.sh, session 48)"  # the PAC-ACT runs from the 36k BC (session 48's rule in rl.sh)
+FROM_24K_S1 = "24k seed 1 c4 (rl.sh, session 49)"  # from the 24k BC of pretraining seed 1 (session 49's rule)
 TEST_SEEDS = [seed * 10_000 + i for seed in (22, 32, 42) for i in range(50)]
 
 
@@ -58,6 +59,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--commit", required=True, help="the commit whose code trained and evaluated the BCs")
     parser.add_argument("--commit-36k", default=None, help="the commit of the 36k variant (session 47)")
+    parser.add_argument("--commit-24k-s1", default=None,
+                        help="the commit of the PAC-ACT runs from the 24k seed-1 BC and of run.sh 24k 2 (session 49)")
     args = parser.parse_args()
     # The RL ceiling's hard core here: test episodes failed by all three preset PAC-ACT models of the reference BC.
     rl_models = [set(REFERENCE[f"24k_s{seed}"]["successful_reset_seeds"]) for seed in (22, 32, 42)]
@@ -78,16 +81,19 @@ def main() -> None:
         if row:
             variants[variant] = row
     runs = {"24k c4 (rl.sh)": (RUN / "rl_24k", "24k"), "24k c2 (rl_c2.sh)": (RUN / "rl_24k_c2", "24k"),
-            FROM_36K: (RUN / "rl_36k", "36k")}
+            FROM_36K: (RUN / "rl_36k", "36k"), FROM_24K_S1: (RUN / "rl_24k_s1", "24k_s1")}
     rl = {name: rl_summary(run, variant, hard) for name, (run, variant) in runs.items()
           if any(run.glob("eval_final_s*.json"))}
-    if FROM_36K in rl:  # rl.sh's session-48 rule: against the 24k BC's final models
-        models_24k, models_36k = (rl[name]["final"] for name in ("24k c4 (rl.sh)", FROM_36K))
-        rl[FROM_36K]["vs_24k_models"] = {
-            "welch_p": float(ttest_ind([r["success"] for r in models_36k.values()],
-                                       [r["success"] for r in models_24k.values()], equal_var=False).pvalue),
+    for name in (FROM_36K, FROM_24K_S1):  # rl.sh's session-48 / 49 rules: against the 24k BC's final models
+        if name not in rl:
+            continue
+        models_24k, models = rl["24k c4 (rl.sh)"]["final"], rl[name]["final"]
+        rl[name]["vs_24k_models"] = {
+            "welch_p": float(ttest_ind([r["success"] for r in models.values()],
+                                       [r["success"] for r in models_24k.values()], equal_var=False).pvalue)
+            if len(models) > 1 else None,
             "same_seed": {seed: paired(RUN / "rl_24k" / f"eval_final_s{seed}.json",
-                                       RUN / "rl_36k" / f"eval_final_s{seed}.json") for seed in models_36k}}
+                                       runs[name][0] / f"eval_final_s{seed}.json") for seed in models}}
     summary = {
         "env_id": "SquareAssembly-v0", "test_episodes": 150, "validation_episodes": 30, "validation_reset_seed": 1000,
         "reference": {"test_c10": len(REFERENCE["bc"]["successful_reset_seeds"]),
@@ -100,8 +106,9 @@ def main() -> None:
         "stage_seconds": stage_seconds(RUN / "wall.txt"),
         "command": "pacact demo --env SquareAssembly-v0 --out runs/s46 --demonstrations 600 --pretrain-preset "
                    "square_cpu --until collect; run.sh 24k & run.sh cvae; (session 47) run.sh 36k; (session 48) "
-                   "rl.sh 36k, run.sh 24k 1; summary.py",
-        "commit": args.commit, "commit_36k": args.commit_36k, "machine": {"cpu_cores": 2, "gpu": None},
+                   "rl.sh 36k, run.sh 24k 1; (session 49) rl.sh 24k_s1, run.sh 24k 2; summary.py",
+        "commit": args.commit, "commit_36k": args.commit_36k, "commit_24k_s1": args.commit_24k_s1,
+        "machine": {"cpu_cores": 2, "gpu": None},
     }
     (OUT / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     print(json.dumps(summary, indent=2))
