@@ -7,7 +7,8 @@ Left: BC success (c0 = 10, as LeRobot runs it) against the number of demonstrati
 (../demonstrations_600/). Right: the 600-demonstration BC against its pretraining steps (the cosine over all of
 them, training seed 0; the other 6,000- and 24,000-step seeds and session 31's 12,000-step build as open markers)
 executing c0 = 10, 4 or 2 actions per chunk, and PAC-ACT's final models at c = 4 (mean ± std over training seeds)
-from the 12,000-, 24,000- and (session 48) 36,000-step BCs.
+from the 12,000-, 24,000- and (session 48) 36,000-step BCs, and (session 49, open) from the 24,000-step BC of
+pretraining seed 1.
 """
 
 import json
@@ -33,26 +34,34 @@ def collect() -> dict:
     by_demos = {int(key.split()[0]): value for key, value in demos["bc_success_by_demonstrations"].items()}
     steps = {6_000: {"c0=10": demos["bc_success"]}, 12_000: {"c0=10": ref["bc_success"], "c4": ref["bc_c4_success"],
                                                             "c2": horizon["test"]["BC c2"]}}
+    pairs = (("c0=10", "test_c10"), ("c4", "test_c4"), ("c2", "test_c2"))
     for variant, n in (("24k", 24_000), ("36k", 36_000)):
         row = levers["variants"].get(variant, {})
-        pairs = (("c0=10", "test_c10"), ("c4", "test_c4"), ("c2", "test_c2"))
         steps[n] = {label: row[key] / 150 for label, key in pairs if key in row}
     seed_1 = bc12["bc_test_success"]["6000 steps, seed 1 (runs/s31/bc600_s1)"]
-    others = {"6,000 steps, training seed 1": [6_000, seed_1],
-              "12,000 steps, session 31's build": [12_000, bc12["bc_success"]]}
+    others = {"6,000 steps, training seed 1": [6_000, {"c0=10": seed_1}],
+              "12,000 steps, session 31's build": [12_000, {"c0=10": bc12["bc_success"]}]}
     for seed in (1, 2):  # session 48: the 24,000-step BC's other pretraining seeds (bc_levers/run.sh 24k SEED)
         row = levers["variants"].get(f"24k_s{seed}", {})
         if "test_c10" in row:
-            others[f"24,000 steps, training seed {seed}"] = [24_000, row["test_c10"] / 150]
+            others[f"24,000 steps, training seed {seed}"] = [
+                24_000, {label: row[key] / 150 for label, key in pairs if key in row}]
     nine = levers["pac_act"]["24k c4 (rl.sh)"]["control_nine_models"]["success"]
     final = list(demo["final_success"].values())
     pac_act = {12_000: [mean(nine), pstdev(nine), len(nine)], 24_000: [mean(final), pstdev(final), len(final)]}
-    from_36k = levers["pac_act"].get("36k c4 (rl.sh, session 48)", {}).get("final", {})
-    rates = [from_36k[seed]["success"] for seed in ("22", "32", "42") if seed in from_36k]
-    if rates:  # session 48: the same zoo section from the 36k BC, training seeds 22 / 32 / 42
+
+    def final_rates(key: str) -> list[float]:  # the final models of training seeds 22 / 32 / 42 of an rl.sh run
+        runs = levers["pac_act"].get(key, {}).get("final", {})
+        return [runs[seed]["success"] for seed in ("22", "32", "42") if seed in runs]
+
+    if rates := final_rates("36k c4 (rl.sh, session 48)"):  # session 48: the same zoo section from the 36k BC
         pac_act[36_000] = [mean(rates), pstdev(rates), len(rates)]
+    pac_act_others = {}
+    if rates := final_rates("24k seed 1 c4 (rl.sh, session 49)"):  # session 49: from the 24k BC of seed 1
+        pac_act_others["24,000 steps, training seed 1"] = [24_000, mean(rates), pstdev(rates), len(rates)]
     return {"bc_by_demonstrations_6000_steps": by_demos, "bc_by_steps_600_demonstrations": steps,
             "bc_other_runs": others, "pac_act_c4_final_by_bc_steps": pac_act,
+            "pac_act_c4_final_other_bcs": pac_act_others,
             "sources": ["../demonstrations_600", "../bc600_12k", "../c4_4.8e4", "../execution_horizon",
                         "../bc_levers", "../summary.json (the demo_24k report)"]}
 
@@ -68,11 +77,15 @@ def plot(data: dict) -> None:
                                  ("c2", "tab:green", "c = 2")):
         xs = [n for n in steps if label in steps[n]]
         right.plot(xs, [100 * steps[n][label] for n in xs], "o-", color=color, label=f"BC executing {legend}")
-    for n, value in data["bc_other_runs"].values():
-        right.plot(n, 100 * value, "o", mfc="none", color="tab:gray")
+    colors = {"c0=10": "tab:gray", "c4": "tab:blue", "c2": "tab:green"}
+    for n, values in data["bc_other_runs"].values():
+        for label, value in values.items():
+            right.plot(n, 100 * value, "o", mfc="none", color=colors[label])
     pac = data["pac_act_c4_final_by_bc_steps"]
     right.errorbar(list(pac), [100 * v[0] for v in pac.values()], yerr=[100 * v[1] for v in pac.values()], fmt="s",
                    color="tab:red", capsize=4, label="PAC-ACT final models (c = 4), mean ± std")
+    for n, value, std, _ in data["pac_act_c4_final_other_bcs"].values():  # beside the seed-0 point, open
+        right.errorbar(n + 800, 100 * value, yerr=100 * std, fmt="s", mfc="none", color="tab:red", capsize=4)
     right.set(xlabel="BC pretraining steps (600 demonstrations)", title="600 demonstrations")
     right.legend(loc="lower right", fontsize=8)
     fig.suptitle("SquareAssembly-v0: BC and PAC-ACT, 150 test episodes")
