@@ -60,7 +60,7 @@ def main() -> None:
     parser.add_argument("--commit", required=True, help="the commit whose code trained and evaluated the BCs")
     parser.add_argument("--commit-36k", default=None, help="the commit of the 36k variant (session 47)")
     parser.add_argument("--commit-24k-s1", default=None,
-                        help="the commit of the PAC-ACT runs from the 24k seed-1 BC and of run.sh 24k 2 (session 49)")
+                        help="the commit of the PAC-ACT runs from the 24k seed-1 BC (session 49)")
     args = parser.parse_args()
     # The RL ceiling's hard core here: test episodes failed by all three preset PAC-ACT models of the reference BC.
     rl_models = [set(REFERENCE[f"24k_s{seed}"]["successful_reset_seeds"]) for seed in (22, 32, 42)]
@@ -84,6 +84,13 @@ def main() -> None:
             FROM_36K: (RUN / "rl_36k", "36k"), FROM_24K_S1: (RUN / "rl_24k_s1", "24k_s1")}
     rl = {name: rl_summary(run, variant, hard) for name, (run, variant) in runs.items()
           if any(run.glob("eval_final_s*.json"))}
+    stored = json.loads((OUT / "summary.json").read_text()) if (OUT / "summary.json").exists() else {}
+    gone = [name for name in stored.get("variants", {}) if name not in variants] + [
+        f"{name} s{seed}" for name, row in stored.get("pac_act", {}).items() for seed in row["final"]
+        if seed not in rl.get(name, {}).get("final", {})]
+    if gone:  # e.g. session 49's machine, shut down with runs/s46: summary.json is then the only record
+        raise SystemExit(f"summary.json holds results whose evaluation files are not in {RUN}: {', '.join(gone)}; "
+                         "not overwriting it (session 50's rebuild writes rebuild.py's rebuild_s50.json instead)")
     for name in (FROM_36K, FROM_24K_S1):  # rl.sh's session-48 / 49 rules: against the 24k BC's final models
         if name not in rl:
             continue
