@@ -1,6 +1,7 @@
-"""Session 50: rebuild_s50.json, the 24k seed-1 BC rebuilt and PAC-ACT seeds 52 / 62 from it::
+"""Session 50: rebuild_s50.json, the 24k seed-1 BC rebuilt, PAC-ACT seeds 52 / 62 from it and the seed-2 BC::
 
-    bash runs/.../chain: pacact demo ... --until collect; run.sh 24k 1; rl.sh 24k_s1 52; rl.sh 24k_s1 62
+    pacact demo --env SquareAssembly-v0 --out runs/s46 ... --until collect   # the data (bc_levers/README)
+    bash run.sh 24k 1 & bash run.sh 24k 2; bash rl.sh 24k_s1 62 & bash rl.sh 24k_s1 52
     .venv/bin/python results/SquareAssembly-v0/bc_levers/rebuild.py --commit COMMIT
 
 Session 49's machine was shut down with runs/s46 (the demo data, the BCs, every evaluation file), so summary.json
@@ -49,6 +50,11 @@ def main() -> None:
     same_bc = all(bc[label]["successes"] == bc[label]["stored"] for label in evals) and all(
         bc[key]["rebuilt"] == bc[key]["stored"] for key in ("paired_c10_vs_reference", "paired_c4_vs_reference"))
 
+    seed_2 = {label: RUN / f"eval_24k_s2_{label}.json" for label in evals}  # run.sh 24k 2: the BC's seed spread
+    seed_2_bc = {label: {"successes": len(solved(path)), "successful_reset_seeds": solved(path),
+                         **({"vs_seed_1": paired(evals[label], path)} if label != "val_c4" else {})}
+                 for label, path in seed_2.items() if path.exists()}
+
     final = {}
     for seed in NEW_SEEDS:
         path = RUN / "rl_24k_s1" / f"eval_final_s{seed}.json"
@@ -63,18 +69,21 @@ def main() -> None:
     summary = {
         "env_id": "SquareAssembly-v0", "test_episodes": 150,
         "rebuilt_bc": {"path": str(RUN / "bc_24k_s1"), "same_as_stored": same_bc, **bc},
+        "bc_24k_seed_2": {"path": str(RUN / "bc_24k_s2"), **seed_2_bc},
         "final": final,
         "all_seeds": {"seeds": ["22", "32", "42", *final], "success": rates, "mean": mean(rates), "std": pstdev(rates),
                       "welch_p_vs_seed_0_bc_models": float(ttest_ind(rates, seed_0_models, equal_var=False).pvalue),
                       "seed_0_bc_models": seed_0_models},  # std: population, as the project reports
         "stage_seconds": stage_seconds(RUN / "wall.txt") | stage_seconds(RUN / "rl_24k_s1" / "wall.txt"),
         "command": "pacact demo --env SquareAssembly-v0 --out runs/s46 --demonstrations 600 --pretrain-preset "
-                   "square_cpu --until collect; run.sh 24k 1; rl.sh 24k_s1 52 & rl.sh 24k_s1 62; rebuild.py",
+                   "square_cpu --until collect; run.sh 24k 1 & run.sh 24k 2; rl.sh 24k_s1 62 & rl.sh 24k_s1 52; "
+                   "rebuild.py",
         "commit": args.commit, "machine": {"cpu_cores": 2, "gpu": None},
     }
     (OUT / "rebuild_s50.json").write_text(json.dumps(summary, indent=2) + "\n")
     print(f"rebuilt BC the same as stored: {same_bc}; " + ", ".join(
         f"{label} {bc[label]['successes']} (stored {bc[label]['stored']})" for label in evals))
+    print("24k BC, seed 2: " + ", ".join(f"{label} {row['successes']}" for label, row in seed_2_bc.items()))
     for seed, row in final.items():
         print(f"seed {seed}: {row['success']:.1%}", {key: value for key, value in row.items() if key.startswith("vs_")})
     print(f"five seeds {mean(rates):.1%} ± {pstdev(rates):.1%}; Welch against the seed-0 BC's five: "

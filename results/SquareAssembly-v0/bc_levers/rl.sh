@@ -17,6 +17,10 @@
 # the same training seeds (exact McNemar) and its five (88.0% +- 1.5%, Welch), with its own BC at the three
 # horizons, and the issue's targets (its BC + 25: 95.0%). square_cpu_24k with seed 0 stays the preset whatever the
 # outcome (choosing the BC's seed by its post-training result would choose on the test episodes).
+# Session 50, written before its models existed: seeds 52 / 62 from the 24k seed-1 BC rebuilt (run.sh 24k 1 again:
+# session 49's machine was shut down with runs/s46, the BC and the seed-52 model it had measured, 137 / 150, with it;
+# no file of that remains). rebuild.py checks the rebuilt BC against summary.json's counts; the two models are a
+# second draw beside 22 / 32 / 42 (five-seed mean ± std, Welch against the seed-0 BC's five) whatever they score.
 # Usage: rl.sh VARIANT SEED...   (two lanes at a time)
 set -uo pipefail
 cd "$(dirname "$0")/../../.."
