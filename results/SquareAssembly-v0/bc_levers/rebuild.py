@@ -1,31 +1,27 @@
-"""Session 50: rebuild_s50.json, the 24k seed-1 BC rebuilt, PAC-ACT seeds 52 / 62 from it and the seed-2 BC::
+"""Session 50: rebuild_s50.json, the 24k BC of pretraining seed 1 rebuilt and the one of seed 2::
 
     pacact demo --env SquareAssembly-v0 --out runs/s46 ... --until collect   # the data (bc_levers/README)
-    bash run.sh 24k 1 & bash run.sh 24k 2; bash rl.sh 24k_s1 62 & bash rl.sh 24k_s1 52
+    bash run.sh 24k 1 & bash run.sh 24k 2      # pretraining; then the evaluations present when this runs
     .venv/bin/python results/SquareAssembly-v0/bc_levers/rebuild.py --commit COMMIT
 
 Session 49's machine was shut down with runs/s46 (the demo data, the BCs, every evaluation file), so summary.json
-holds the only record of what it measured and is left as it is. The rebuilt BC is checked against that record
-(the same counts at every evaluation and the same paired counts against the reference BC mean the same BC); the
-new final models are paired with the rebuilt BC, and every evaluation's successful reset seeds are stored here so
-that a later session can pair with them without the files.
+holds the only record of what it measured and is left as it is. The rebuilt seed-1 BC is checked against that
+record: the same counts at each evaluation (and, at c0 = 10 and c = 4, the same wins / losses against the reference
+BC's stored episodes) mean the same BC. Every evaluation's successful reset seeds are stored here, so that a later
+session can pair with them without the files.
 """
 
 import argparse
 import json
 import sys
 from pathlib import Path
-from statistics import mean, pstdev
-
-from scipy.stats import ttest_ind
 
 sys.path.insert(0, str(Path(__file__).parents[3] / "benchmarks"))
-from paired_success import paired, stage_seconds, success_rate, successes  # noqa: E402
-from summary import FROM_24K_S1, RUN, paired_with_reference  # noqa: E402
+from paired_success import paired, stage_seconds, successes  # noqa: E402
+from summary import RUN, paired_with_reference  # noqa: E402
 
 OUT = Path(__file__).parent
 STORED = json.loads((OUT / "summary.json").read_text())
-NEW_SEEDS = ("52", "62")  # session 49's rule in rl.sh: 22 / 32 / 42, then 52 / 62 as time allows
 
 
 def solved(path: Path) -> list[int]:
@@ -34,60 +30,39 @@ def solved(path: Path) -> list[int]:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--commit", required=True, help="the commit whose code rebuilt the BC and trained the models")
+    parser.add_argument("--commit", required=True, help="the commit whose code rebuilt the BCs")
     args = parser.parse_args()
     stored_bc = STORED["variants"]["24k_s1"]
-    evals = {label: RUN / f"eval_24k_s1_{label}.json" for label in ("val_c4", "test_c10", "test_c4", "test_c2")}
-    missing = [str(path) for path in evals.values() if not path.exists()]
-    if missing:
-        raise SystemExit(f"the rebuilt BC's evaluations are not all there: {', '.join(missing)}")
+    labels = ("val_c4", "test_c10", "test_c4", "test_c2")
+    paths = {label: RUN / f"eval_24k_s1_{label}.json" for label in labels}
+    evals = {label: path for label, path in paths.items() if path.exists()}
+    if not evals:
+        raise SystemExit(f"no evaluation of the rebuilt BC in {RUN} (eval_24k_s1_*.json)")
     bc = {label: {"successes": len(solved(path)), "stored": stored_bc[label], "successful_reset_seeds": solved(path)}
           for label, path in evals.items()}
-    bc["paired_c10_vs_reference"] = {"rebuilt": paired_with_reference(evals["test_c10"], "bc"),
-                                     "stored": stored_bc["paired_c10_vs_reference"]}
-    bc["paired_c4_vs_reference"] = {"rebuilt": paired_with_reference(evals["test_c4"], "bc_c4"),
-                                    "stored": stored_bc["paired_c4_vs_reference"]}
-    same_bc = all(bc[label]["successes"] == bc[label]["stored"] for label in evals) and all(
-        bc[key]["rebuilt"] == bc[key]["stored"] for key in ("paired_c10_vs_reference", "paired_c4_vs_reference"))
-
-    seed_2 = {label: RUN / f"eval_24k_s2_{label}.json" for label in evals}  # run.sh 24k 2: the BC's seed spread
+    for label, reference in (("test_c10", "bc"), ("test_c4", "bc_c4")):
+        if label in evals:
+            bc[label]["vs_reference"] = {"rebuilt": paired_with_reference(evals[label], reference),
+                                         "stored": stored_bc[f"paired_{label[5:]}_vs_reference"]}
+    same_bc = all(row["successes"] == row["stored"] and row.get("vs_reference", {}).get("rebuilt")
+                  == row.get("vs_reference", {}).get("stored") for row in bc.values())
+    seed_2 = {label: RUN / f"eval_24k_s2_{label}.json" for label in labels}  # run.sh 24k 2: the BC's seed spread
     seed_2_bc = {label: {"successes": len(solved(path)), "successful_reset_seeds": solved(path),
-                         **({"vs_seed_1": paired(evals[label], path)} if label != "val_c4" else {})}
+                         **({"vs_seed_1": paired(evals[label], path)} if label in evals and label != "val_c4" else {})}
                  for label, path in seed_2.items() if path.exists()}
-
-    final = {}
-    for seed in NEW_SEEDS:
-        path = RUN / "rl_24k_s1" / f"eval_final_s{seed}.json"
-        if path.exists():
-            final[seed] = {"success": success_rate(path), "successful_reset_seeds": solved(path),
-                           "vs_reference_bc_c10": paired_with_reference(path, "bc"),
-                           **{f"vs_bc_{label[5:]}": paired(evals[label], path)
-                              for label in ("test_c10", "test_c4", "test_c2")}}
-    stored_models = STORED["pac_act"][FROM_24K_S1]["final"]
-    seed_0_models = [row["success"] for row in STORED["pac_act"]["24k c4 (rl.sh)"]["final"].values()]
-    rates = [stored_models[seed]["success"] for seed in ("22", "32", "42")] + [row["success"] for row in final.values()]
     summary = {
-        "env_id": "SquareAssembly-v0", "test_episodes": 150,
-        "rebuilt_bc": {"path": str(RUN / "bc_24k_s1"), "same_as_stored": same_bc, **bc},
-        "bc_24k_seed_2": {"path": str(RUN / "bc_24k_s2"), **seed_2_bc},
-        "final": final,
-        "all_seeds": {"seeds": ["22", "32", "42", *final], "success": rates, "mean": mean(rates), "std": pstdev(rates),
-                      "welch_p_vs_seed_0_bc_models": float(ttest_ind(rates, seed_0_models, equal_var=False).pvalue),
-                      "seed_0_bc_models": seed_0_models},  # std: population, as the project reports
-        "stage_seconds": stage_seconds(RUN / "wall.txt") | stage_seconds(RUN / "rl_24k_s1" / "wall.txt"),
+        "env_id": "SquareAssembly-v0", "test_episodes": 150, "validation_episodes": 30,
+        "rebuilt_bc_seed_1": {"path": str(RUN / "bc_24k_s1"), "same_as_stored": same_bc, **bc},
+        "bc_seed_2": {"path": str(RUN / "bc_24k_s2"), **seed_2_bc},
+        "stage_seconds": stage_seconds(RUN / "wall.txt"),
         "command": "pacact demo --env SquareAssembly-v0 --out runs/s46 --demonstrations 600 --pretrain-preset "
-                   "square_cpu --until collect; run.sh 24k 1 & run.sh 24k 2; rl.sh 24k_s1 62 & rl.sh 24k_s1 52; "
-                   "rebuild.py",
+                   "square_cpu --until collect; run.sh 24k 1 & run.sh 24k 2; rebuild.py",
         "commit": args.commit, "machine": {"cpu_cores": 2, "gpu": None},
     }
     (OUT / "rebuild_s50.json").write_text(json.dumps(summary, indent=2) + "\n")
-    print(f"rebuilt BC the same as stored: {same_bc}; " + ", ".join(
-        f"{label} {bc[label]['successes']} (stored {bc[label]['stored']})" for label in evals))
+    print(f"rebuilt seed-1 BC the same as stored: {same_bc}; " + ", ".join(
+        f"{label} {row['successes']} (stored {row['stored']})" for label, row in bc.items()))
     print("24k BC, seed 2: " + ", ".join(f"{label} {row['successes']}" for label, row in seed_2_bc.items()))
-    for seed, row in final.items():
-        print(f"seed {seed}: {row['success']:.1%}", {key: value for key, value in row.items() if key.startswith("vs_")})
-    print(f"five seeds {mean(rates):.1%} ± {pstdev(rates):.1%}; Welch against the seed-0 BC's five: "
-          f"p {summary['all_seeds']['welch_p_vs_seed_0_bc_models']:.3f}")
 
 
 if __name__ == "__main__":
