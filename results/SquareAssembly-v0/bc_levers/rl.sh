@@ -21,8 +21,8 @@
 # session 49's machine was shut down with runs/s46, the BC and the seed-52 model it had measured, 137 / 150, with it;
 # no file of that remains). rebuild.py checks the rebuilt BC against summary.json's counts; the two models are a
 # second draw beside 22 / 32 / 42 (five-seed mean ± std, Welch against the seed-0 BC's five) whatever they score.
-# Not started in session 50: its machine ran ~2.8x slower (collect 1,374 s against 487 s; pretraining ~4 steps/s),
-# so the rebuilt BC was ready only with the session's end in sight; a session that has it can run rl.sh 24k_s1 52 62.
+# Session 50 ran seed 52 only: its machine ran ~2.8x slower for its first half hour (collect 1,374 s against 487 s),
+# so 62 did not fit; a session that has the rebuilt BC can run rl.sh 24k_s1 62.
 # Usage: rl.sh VARIANT SEED...   (two lanes at a time)
 set -uo pipefail
 cd "$(dirname "$0")/../../.."
