@@ -16,13 +16,10 @@ import argparse
 import json
 import sys
 from pathlib import Path
-from statistics import mean, pstdev
-
-from scipy.stats import ttest_ind
 
 sys.path.insert(0, str(Path(__file__).parents[3] / "benchmarks"))
 from paired_success import paired, stage_seconds, success_rate, successes  # noqa: E402
-from summary import FROM_24K_S1, RUN, paired_with_reference  # noqa: E402
+from summary import RUN, paired_with_reference  # noqa: E402
 
 OUT = Path(__file__).parent
 STORED = json.loads((OUT / "summary.json").read_text())
@@ -61,19 +58,12 @@ def main() -> None:
             final[seed] = {"success": success_rate(path), "successful_reset_seeds": solved(path),
                            "vs_reference_bc_c10": paired_with_reference(path, "bc"),
                            **{f"vs_bc_{label[5:]}": paired(evals[label], path) for label in evals if label != "val_c4"}}
-    stored_models = STORED["pac_act"][FROM_24K_S1]["final"]
-    rates = [stored_models[seed]["success"] for seed in ("22", "32", "42")] + [row["success"] for row in final.values()]
-    seed_0_models = [row["success"] for row in STORED["pac_act"]["24k c4 (rl.sh)"]["final"].values()]
     summary = {
         "env_id": "SquareAssembly-v0", "test_episodes": 150, "validation_episodes": 30,
         "rebuilt_bc_seed_1": {"path": str(RUN / "bc_24k_s1"), "same_as_stored": same_bc, **bc},
         "bc_seed_2": {"path": str(RUN / "bc_24k_s2"), **seed_2_bc},
-        "pac_act_from_rebuilt_bc": {
-            "final": final, "seeds_22_32_42": "summary.json, session 49 (from the BC before the rebuild)",
-            "all_seeds": {"seeds": ["22", "32", "42", *final], "success": rates, "mean": mean(rates),
-                          "std": pstdev(rates),  # population, as the project reports
-                          "welch_p_vs_seed_0_bc_models": float(ttest_ind(rates, seed_0_models, equal_var=False).pvalue),
-                          "seed_0_bc_models": seed_0_models}},
+        # Not pooled with summary.json's seeds 22 / 32 / 42: they start from the stored BC, these from the rebuilt one.
+        "pac_act_from_rebuilt_bc": {"final": final},
         "stage_seconds": stage_seconds(RUN / "wall.txt") | (stage_seconds(RUN / "rl_24k_s1" / "wall.txt")
                                                             if (RUN / "rl_24k_s1" / "wall.txt").exists() else {}),
         "command": "pacact demo --env SquareAssembly-v0 --out runs/s46 --demonstrations 600 --pretrain-preset "
@@ -86,9 +76,6 @@ def main() -> None:
     print("24k BC, seed 2: " + ", ".join(f"{label} {row['successes']}" for label, row in seed_2_bc.items()))
     for seed, row in final.items():
         print(f"PAC-ACT seed {seed}: {row['success']:.1%}", {k: v for k, v in row.items() if k.startswith("vs_")})
-    print(f"seeds {', '.join(summary['pac_act_from_rebuilt_bc']['all_seeds']['seeds'])}: {mean(rates):.1%} ± "
-          f"{pstdev(rates):.1%}; Welch against the seed-0 BC's five: "
-          f"p {summary['pac_act_from_rebuilt_bc']['all_seeds']['welch_p_vs_seed_0_bc_models']:.3f}")
 
 
 if __name__ == "__main__":
