@@ -8,7 +8,8 @@ Left: BC success (c0 = 10, as LeRobot runs it) against the number of demonstrati
 them, training seed 0; the other 6,000- and 24,000-step seeds and session 31's 12,000-step build as open markers)
 executing c0 = 10, 4 or 2 actions per chunk, and PAC-ACT's final models at c = 4 (mean ± std over training seeds)
 from the 12,000-, 24,000- and (session 48) 36,000-step BCs, and (session 49, open) from the 24,000-step BC of
-pretraining seed 1.
+pretraining seed 1. Session 50's 24,000-step BCs (../bc_levers/rebuild_s50.json: seed 1 rebuilt on a fresh machine,
+seed 2) are open markers too.
 """
 
 import json
@@ -46,6 +47,10 @@ def collect() -> dict:
         if "test_c10" in row:
             others[f"24,000 steps, training seed {seed}"] = [
                 24_000, {label: row[key] / 150 for label, key in pairs if key in row}]
+    rebuild = json.loads((SQUARE / "bc_levers" / "rebuild_s50.json").read_text())  # session 50, a fresh machine
+    for key, name in (("rebuilt_bc_seed_1", "24,000 steps, training seed 1 rebuilt (session 50)"),
+                      ("bc_seed_2", "24,000 steps, training seed 2 (session 50)")):
+        others[name] = [24_000, {label: rebuild[key][k]["successes"] / 150 for label, k in pairs if k in rebuild[key]}]
     nine = levers["pac_act"]["24k c4 (rl.sh)"]["control_nine_models"]["success"]
     final = list(demo["final_success"].values())
     pac_act = {12_000: [mean(nine), pstdev(nine), len(nine)], 24_000: [mean(final), pstdev(final), len(final)]}
@@ -63,7 +68,7 @@ def collect() -> dict:
             "bc_other_runs": others, "pac_act_c4_final_by_bc_steps": pac_act,
             "pac_act_c4_final_other_bcs": pac_act_others,
             "sources": ["../demonstrations_600", "../bc600_12k", "../c4_4.8e4", "../execution_horizon",
-                        "../bc_levers", "../summary.json (the demo_24k report)"]}
+                        "../bc_levers", "../bc_levers/rebuild_s50.json", "../summary.json (the demo_24k report)"]}
 
 
 def plot(data: dict) -> None:
