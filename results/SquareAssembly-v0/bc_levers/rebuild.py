@@ -29,6 +29,12 @@ def solved(path: Path) -> list[int]:
     return sorted(seed for seed, success in successes(path).items() if success)
 
 
+def counted(path: Path) -> dict:
+    """An evaluation's success count and its successful reset seeds."""
+    seeds = solved(path)
+    return {"successes": len(seeds), "successful_reset_seeds": seeds}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--commit", required=True, help="the commit whose code rebuilt the BCs")
@@ -39,16 +45,15 @@ def main() -> None:
     evals = {label: path for label, path in paths.items() if path.exists()}
     if not evals:
         raise SystemExit(f"no evaluation of the rebuilt BC in {RUN} (eval_24k_s1_*.json)")
-    bc = {label: {"successes": len(solved(path)), "stored": stored_bc[label], "successful_reset_seeds": solved(path)}
-          for label, path in evals.items()}
+    bc = {label: {**counted(path), "stored": stored_bc[label]} for label, path in evals.items()}
     for label, reference in (("test_c10", "bc"), ("test_c4", "bc_c4")):
         if label in evals:
             bc[label]["vs_reference"] = {"rebuilt": paired_with_reference(evals[label], reference),
                                          "stored": stored_bc[f"paired_{label[5:]}_vs_reference"]}
-    same_bc = all(row["successes"] == row["stored"] and row.get("vs_reference", {}).get("rebuilt")
-                  == row.get("vs_reference", {}).get("stored") for row in bc.values())
+    same_bc = all(row["successes"] == row["stored"] for row in bc.values()) and all(
+        row["vs_reference"]["rebuilt"] == row["vs_reference"]["stored"] for row in bc.values() if "vs_reference" in row)
     seed_2 = {label: RUN / f"eval_24k_s2_{label}.json" for label in labels}  # run.sh 24k 2: the BC's seed spread
-    seed_2_bc = {label: {"successes": len(solved(path)), "successful_reset_seeds": solved(path),
+    seed_2_bc = {label: {**counted(path),
                          **({"vs_seed_1": paired(evals[label], path)} if label in evals and label != "val_c4" else {})}
                  for label, path in seed_2.items() if path.exists()}
     final = {}  # rl.sh 24k_s1 52 (62): PAC-ACT from the rebuilt BC, session 49's rule
