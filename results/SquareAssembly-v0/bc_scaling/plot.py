@@ -36,20 +36,20 @@ def collect() -> dict:
     steps = {6_000: {"c0=10": demos["bc_success"]}, 12_000: {"c0=10": ref["bc_success"], "c4": ref["bc_c4_success"],
                                                             "c2": horizon["test"]["BC c2"]}}
     pairs = (("c0=10", "test_c10"), ("c4", "test_c4"), ("c2", "test_c2"))
-    key_set = {key for _, key in pairs}
     for variant, n in (("24k", 24_000), ("36k", 36_000)):
         row = levers["variants"].get(variant, {})
         steps[n] = {label: row[key] / 150 for label, key in pairs if key in row}
     seed_1 = bc12["bc_test_success"]["6000 steps, seed 1 (runs/s31/bc600_s1)"]
     others = {"6,000 steps, training seed 1": [6_000, {"c0=10": seed_1}],
               "12,000 steps, session 31's build": [12_000, {"c0=10": bc12["bc_success"]}]}
-    seed_1_24k = levers["variants"]["24k_s1"]  # session 48: bc_levers/run.sh 24k 1
     rebuild = json.loads((SQUARE / "bc_levers" / "rebuild_s50.json").read_text())  # session 50, a fresh machine
-    for name, counts in (("24,000 steps, training seed 1", seed_1_24k),
-                         ("24,000 steps, training seed 1 rebuilt (session 50)",
-                          {key: row["successes"] for key, row in rebuild["rebuilt_bc_seed_1"].items() if key in key_set}),
-                         ("24,000 steps, training seed 2 (session 50)",
-                          {key: row["successes"] for key, row in rebuild["bc_seed_2"].items() if key in key_set})):
+
+    def rebuilt(bc: str) -> dict[str, int]:  # rebuild_s50.json's success counts of one BC
+        return {key: rebuild[bc][key]["successes"] for _, key in pairs if key in rebuild[bc]}
+
+    for name, counts in (("24,000 steps, training seed 1", levers["variants"]["24k_s1"]),  # run.sh 24k 1
+                         ("24,000 steps, training seed 1 rebuilt (session 50)", rebuilt("rebuilt_bc_seed_1")),
+                         ("24,000 steps, training seed 2 (session 50)", rebuilt("bc_seed_2"))):
         others[name] = [24_000, {label: counts[key] / 150 for label, key in pairs if key in counts}]
     nine = levers["pac_act"]["24k c4 (rl.sh)"]["control_nine_models"]["success"]
     final = list(demo["final_success"].values())
