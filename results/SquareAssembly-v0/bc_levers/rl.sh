@@ -23,6 +23,13 @@
 # second draw beside 22 / 32 / 42 (five-seed mean ± std, Welch against the seed-0 BC's five) whatever they score.
 # Session 50 ran seed 52 only: its machine ran ~2.8x slower for its first half hour (collect 1,374 s against 487 s),
 # so 62 did not fit; a session that has the rebuilt BC can run rl.sh 24k_s1 62.
+# Session 51, written before its models existed (the rebuilt BC survived on session 50's machine): the issue's seeds
+# 22 / 32 / 42 from the rebuilt seed-1 BC (rl.sh 24k_s1 22 42 & rl.sh 24k_s1 32; 61.3 / 80.0 / 88.0% at c0 = 10 /
+# c = 4 / c = 2), the same preset unchanged. Chosen knowing that BC's figures and seed 52's 87.3%: it is the one
+# build of the 24k recipe on this machine with a PAC-ACT model, so its three issue seeds say whether BC + 25
+# (86.3%) and >= 80% hold as a three-seed mean from a BC in the 40-70% band, not only for one seed. Reported with
+# seed 52 as four models of that BC, against it at the three horizons (exact McNemar per seed); the preset's target
+# (seed-0 BC: 90.3%) stays not met whatever they score.
 # Usage: rl.sh VARIANT SEED...   (two lanes at a time)
 set -uo pipefail
 cd "$(dirname "$0")/../../.."
