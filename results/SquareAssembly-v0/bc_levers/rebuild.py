@@ -1,21 +1,26 @@
-"""Session 50: rebuild_s50.json, the 24k BC of pretraining seed 1 rebuilt, PAC-ACT seed 52 from it, the seed-2 BC::
+"""Sessions 50-51: rebuild.json, the 24k BC of pretraining seed 1 rebuilt, PAC-ACT from it, the seed-2 BC::
 
     pacact demo --env SquareAssembly-v0 --out runs/s46 ... --until collect   # the data (bc_levers/README)
     bash run.sh 24k 1 & bash run.sh 24k 2      # pretraining; then the evaluations present when this runs
-    bash rl.sh 24k_s1 52
-    .venv/bin/python results/SquareAssembly-v0/bc_levers/rebuild.py --commit COMMIT
+    bash rl.sh 24k_s1 52                       # session 50
+    bash rl.sh 24k_s1 22 42 & bash rl.sh 24k_s1 32   # session 51: the issue's seeds (rl.sh's rule)
+    .venv/bin/python results/SquareAssembly-v0/bc_levers/rebuild.py --commit COMMIT [--commit-51 COMMIT]
 
 Session 49's machine was shut down with runs/s46 (the demo data, the BCs, every evaluation file), so summary.json
 holds the only record of what it measured and is left as it is. The rebuilt seed-1 BC is checked against that
 record: the same counts at each evaluation (and, at c0 = 10 and c = 4, the same wins / losses against the reference
 BC's stored episodes) mean the same BC. Every evaluation's successful reset seeds are stored here, so that a later
-session can pair with them without the files.
+session can pair with them without the files. The issue's targets are checked on seeds 22 / 32 / 42 from the
+rebuilt BC: every model above the BC at c0 = 10, the mean >= 80% and >= that BC + 25 points.
 """
 
 import argparse
 import json
 import sys
 from pathlib import Path
+from statistics import mean, pstdev
+
+from scipy.stats import ttest_ind
 
 sys.path.insert(0, str(Path(__file__).parents[3] / "benchmarks"))
 from paired_success import paired, stage_seconds, success_rate, successes  # noqa: E402
@@ -35,9 +40,33 @@ def counted(path: Path) -> dict:
     return {"successes": len(seeds), "successful_reset_seeds": seeds}
 
 
+def mean_std(final: dict, seeds: tuple[str, ...]) -> dict:
+    """Mean and population std of the final models' test success over the seeds present."""
+    rates = [final[seed]["success"] for seed in seeds if seed in final]
+    return {"seeds": [seed for seed in seeds if seed in final], "mean": mean(rates) if rates else None,
+            "std": pstdev(rates) if rates else None}
+
+
+def welch_p(final: dict, stored: dict) -> float | None:
+    """Welch's t-test p of the models' test success against stored models' (summary.json, another BC)."""
+    ours, theirs = [row["success"] for row in final.values()], [row["success"] for row in stored.values()]
+    return float(ttest_ind(ours, theirs, equal_var=False).pvalue) if len(ours) > 1 else None
+
+
+def issue_targets(final: dict, bc_c10: float) -> dict:
+    """Issue 13's targets on seeds 22 / 32 / 42: each above the BC (c0 = 10), mean >= 80% and >= BC + 25 points."""
+    issue = mean_std(final, ("22", "32", "42"))
+    if len(issue["seeds"]) < 3:
+        return {**issue, "complete": False}
+    return {**issue, "complete": True, "bc_c10": bc_c10, "bc_plus_25": bc_c10 + 0.25,
+            "every_seed_above_bc": all(final[seed]["success"] > bc_c10 for seed in issue["seeds"]),
+            "mean_at_least_80": issue["mean"] >= 0.80, "mean_at_least_bc_plus_25": issue["mean"] >= bc_c10 + 0.25}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--commit", required=True, help="the commit whose code rebuilt the BCs")
+    parser.add_argument("--commit-51", help="the commit whose code ran session 51's models (rl.sh's rule)")
     args = parser.parse_args()
     stored_bc = STORED["variants"]["24k_s1"]
     labels = ("val_c4", "test_c10", "test_c4", "test_c2")
@@ -56,8 +85,8 @@ def main() -> None:
     seed_2_bc = {label: {**counted(path),
                          **({"vs_seed_1": paired(evals[label], path)} if label in evals and label != "val_c4" else {})}
                  for label, path in seed_2.items() if path.exists()}
-    final = {}  # rl.sh 24k_s1 52 (62): PAC-ACT from the rebuilt BC, session 49's rule
-    for seed in ("52", "62"):
+    final = {}  # rl.sh 24k_s1: PAC-ACT from the rebuilt BC (52: session 50; 22 / 32 / 42: session 51's rule)
+    for seed in ("22", "32", "42", "52", "62"):
         path = RUN / "rl_24k_s1" / f"eval_final_s{seed}.json"
         if path.exists():
             final[seed] = {"success": success_rate(path), "successful_reset_seeds": solved(path),
@@ -68,19 +97,25 @@ def main() -> None:
         "rebuilt_bc_seed_1": {"path": str(RUN / "bc_24k_s1"), "same_as_stored": same_bc, **bc},
         "bc_seed_2": {"path": str(RUN / "bc_24k_s2"), **seed_2_bc},
         # Not pooled with summary.json's seeds 22 / 32 / 42: they start from the stored BC, these from the rebuilt one.
-        "pac_act_from_rebuilt_bc": {"final": final},
+        "pac_act_from_rebuilt_bc": {
+            "final": final, "all_seeds": mean_std(final, tuple(final)),
+            "issue_targets": issue_targets(final, bc["test_c10"]["successes"] / 150) if "test_c10" in bc else None,
+            "welch_p_vs_stored_models": {name: welch_p(final, STORED["pac_act"][name]["final"])
+                                         for name in ("24k c4 (rl.sh)", "24k seed 1 c4 (rl.sh, session 49)")}},
         "stage_seconds": stage_seconds(RUN / "wall.txt") | (stage_seconds(RUN / "rl_24k_s1" / "wall.txt")
                                                             if (RUN / "rl_24k_s1" / "wall.txt").exists() else {}),
         "command": "pacact demo --env SquareAssembly-v0 --out runs/s46 --demonstrations 600 --pretrain-preset "
-                   "square_cpu --until collect; run.sh 24k 1 & run.sh 24k 2; rl.sh 24k_s1 52; rebuild.py",
-        "commit": args.commit, "machine": {"cpu_cores": 2, "gpu": None},
+                   "square_cpu --until collect; run.sh 24k 1 & run.sh 24k 2; rl.sh 24k_s1 52; (session 51) "
+                   "rl.sh 24k_s1 22 42 & rl.sh 24k_s1 32; rebuild.py",
+        "commit": args.commit, "commit_51": args.commit_51, "machine": {"cpu_cores": 2, "gpu": None},
     }
-    (OUT / "rebuild_s50.json").write_text(json.dumps(summary, indent=2) + "\n")
+    (OUT / "rebuild.json").write_text(json.dumps(summary, indent=2) + "\n")
     print(f"rebuilt seed-1 BC the same as stored: {same_bc}; " + ", ".join(
         f"{label} {row['successes']} (stored {row['stored']})" for label, row in bc.items()))
     print("24k BC, seed 2: " + ", ".join(f"{label} {row['successes']}" for label, row in seed_2_bc.items()))
     for seed, row in final.items():
         print(f"PAC-ACT seed {seed}: {row['success']:.1%}", {k: v for k, v in row.items() if k.startswith("vs_")})
+    print("issue targets:", summary["pac_act_from_rebuilt_bc"]["issue_targets"])
 
 
 if __name__ == "__main__":

@@ -90,7 +90,7 @@ def main() -> None:
         if seed not in rl.get(name, {}).get("final", {})]
     if gone:  # e.g. session 49's machine, shut down with runs/s46: summary.json is then the only record
         raise SystemExit(f"summary.json holds results whose evaluation files are not in {RUN}: {', '.join(gone)}; "
-                         "not overwriting it (session 50's rebuild writes rebuild.py's rebuild_s50.json instead)")
+                         "not overwriting it (session 50's rebuild writes rebuild.py's rebuild.json instead)")
     for name in (FROM_36K, FROM_24K_S1):  # rl.sh's session-48 / 49 rules: against the 24k BC's final models
         if name not in rl:
             continue

@@ -8,7 +8,7 @@ Left: BC success (c0 = 10, as LeRobot runs it) against the number of demonstrati
 them, training seed 0; the other 6,000- and 24,000-step seeds and session 31's 12,000-step build as open markers)
 executing c0 = 10, 4 or 2 actions per chunk, and PAC-ACT's final models at c = 4 (mean ± std over training seeds)
 from the 12,000-, 24,000- and (session 48) 36,000-step BCs, and (session 49, open) from the 24,000-step BC of
-pretraining seed 1. Session 50's 24,000-step BCs (../bc_levers/rebuild_s50.json: seed 1 rebuilt on a fresh machine,
+pretraining seed 1. Session 50's 24,000-step BCs (../bc_levers/rebuild.json: seed 1 rebuilt on a fresh machine,
 seed 2) are open markers too.
 """
 
@@ -42,9 +42,9 @@ def collect() -> dict:
     seed_1 = bc12["bc_test_success"]["6000 steps, seed 1 (runs/s31/bc600_s1)"]
     others = {"6,000 steps, training seed 1": [6_000, {"c0=10": seed_1}],
               "12,000 steps, session 31's build": [12_000, {"c0=10": bc12["bc_success"]}]}
-    rebuild = json.loads((SQUARE / "bc_levers" / "rebuild_s50.json").read_text())  # session 50, a fresh machine
+    rebuild = json.loads((SQUARE / "bc_levers" / "rebuild.json").read_text())  # session 50, a fresh machine
 
-    def rebuilt(bc: str) -> dict[str, int]:  # rebuild_s50.json's success counts of one BC
+    def rebuilt(bc: str) -> dict[str, int]:  # rebuild.json's success counts of one BC
         return {key: rebuild[bc][key]["successes"] for _, key in pairs if key in rebuild[bc]}
 
     for name, counts in (("24,000 steps, training seed 1", levers["variants"]["24k_s1"]),  # run.sh 24k 1
@@ -68,7 +68,7 @@ def collect() -> dict:
             "bc_other_runs": others, "pac_act_c4_final_by_bc_steps": pac_act,
             "pac_act_c4_final_other_bcs": pac_act_others,
             "sources": ["../demonstrations_600", "../bc600_12k", "../c4_4.8e4", "../execution_horizon",
-                        "../bc_levers", "../bc_levers/rebuild_s50.json", "../summary.json (the demo_24k report)"]}
+                        "../bc_levers", "../bc_levers/rebuild.json", "../summary.json (the demo_24k report)"]}
 
 
 def plot(data: dict) -> None:
