@@ -30,6 +30,7 @@
 # (86.3%) and >= 80% hold as a three-seed mean from a BC in the 40-70% band, not only for one seed. Reported with
 # seed 52 as four models of that BC, against it at the three horizons (exact McNemar per seed); the preset's target
 # (seed-0 BC: 90.3%) stays not met whatever they score.
+# Seed 62 (session 50's rule) follows on the lane that frees first: five models of that BC with 52.
 # Usage: rl.sh VARIANT SEED...   (two lanes at a time)
 set -uo pipefail
 cd "$(dirname "$0")/../../.."
