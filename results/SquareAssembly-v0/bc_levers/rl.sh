@@ -31,6 +31,10 @@
 # seed 52 as four models of that BC, against it at the three horizons (exact McNemar per seed); the preset's target
 # (seed-0 BC: 90.3%) stays not met whatever they score.
 # Seed 62 (session 50's rule) follows on the lane that frees first: five models of that BC with 52.
+# Session 51, second rule, written after 22 / 32 / 42 from the rebuilt BC (89.3 / 90.7 / 91.3%: BC + 25 met) and
+# before any model of the seed-2 BC: that BC was chosen knowing seed 52's result, so the same three seeds from the
+# one BC of the recipe never post-trained (rl.sh 24k_s2 22 42 & rl.sh 24k_s2 32; 58.7 / 78.0 / 80.7%, BC + 25 =
+# 83.7%) test the finding on a BC not chosen by any result. Reported whatever they score; the preset stays.
 # Usage: rl.sh VARIANT SEED...   (two lanes at a time)
 set -uo pipefail
 cd "$(dirname "$0")/../../.."
