@@ -3,15 +3,16 @@
     pacact demo --env SquareAssembly-v0 --out runs/s46 ... --until collect   # the data (bc_levers/README)
     bash run.sh 24k 1 & bash run.sh 24k 2      # pretraining; then the evaluations present when this runs
     bash rl.sh 24k_s1 52                       # session 50
-    bash rl.sh 24k_s1 22 42 & bash rl.sh 24k_s1 32   # session 51: the issue's seeds (rl.sh's rule)
+    bash rl.sh 24k_s1 22 42 & bash rl.sh 24k_s1 32   # session 51: the issue's seeds (rl.sh's rule), then 62
+    bash rl.sh 24k_s2 22 42 & bash rl.sh 24k_s2 32   # session 51's second rule: from the seed-2 BC
     .venv/bin/python results/SquareAssembly-v0/bc_levers/rebuild.py --commit COMMIT [--commit-51 COMMIT]
 
 Session 49's machine was shut down with runs/s46 (the demo data, the BCs, every evaluation file), so summary.json
 holds the only record of what it measured and is left as it is. The rebuilt seed-1 BC is checked against that
 record: the same counts at each evaluation (and, at c0 = 10 and c = 4, the same wins / losses against the reference
 BC's stored episodes) mean the same BC. Every evaluation's successful reset seeds are stored here, so that a later
-session can pair with them without the files. The issue's targets are checked on seeds 22 / 32 / 42 from the
-rebuilt BC: every model above the BC at c0 = 10, the mean >= 80% and >= that BC + 25 points.
+session can pair with them without the files. The issue's targets are checked on seeds 22 / 32 / 42 from each
+BC: every model above the BC at c0 = 10, the mean >= 80% and >= that BC + 25 points.
 """
 
 import argparse
@@ -63,6 +64,22 @@ def issue_targets(final: dict, bc_c10: float) -> dict:
             "mean_at_least_80": issue["mean"] >= 0.80, "mean_at_least_bc_plus_25": issue["mean"] >= bc_c10 + 0.25}
 
 
+def post_trained(variant: str, bc_evals: dict[str, Path]) -> dict:
+    """PAC-ACT's final models from one BC (rl.sh VARIANT), paired with that BC and the reference BC, and the targets."""
+    final = {}
+    for seed in ("22", "32", "42", "52", "62"):
+        path = RUN / f"rl_{variant}" / f"eval_final_s{seed}.json"
+        if path.exists():
+            final[seed] = {"success": success_rate(path), "successful_reset_seeds": solved(path),
+                           "vs_reference_bc_c10": paired_with_reference(path, "bc"),
+                           **{f"vs_bc_{label[5:]}": paired(bc, path) for label, bc in bc_evals.items()
+                              if label != "val_c4"}}
+    return {"final": final, "all_seeds": mean_std(final, tuple(final)),
+            "issue_targets": issue_targets(final, success_rate(bc_evals["test_c10"])),
+            "welch_p_vs_stored_models": {name: welch_p(final, STORED["pac_act"][name]["final"])
+                                         for name in ("24k c4 (rl.sh)", "24k seed 1 c4 (rl.sh, session 49)")}}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--commit", required=True, help="the commit whose code rebuilt the BCs")
@@ -85,37 +102,33 @@ def main() -> None:
     seed_2_bc = {label: {**counted(path),
                          **({"vs_seed_1": paired(evals[label], path)} if label in evals and label != "val_c4" else {})}
                  for label, path in seed_2.items() if path.exists()}
-    final = {}  # rl.sh 24k_s1: PAC-ACT from the rebuilt BC (52: session 50; 22 / 32 / 42: session 51's rule)
-    for seed in ("22", "32", "42", "52", "62"):
-        path = RUN / "rl_24k_s1" / f"eval_final_s{seed}.json"
-        if path.exists():
-            final[seed] = {"success": success_rate(path), "successful_reset_seeds": solved(path),
-                           "vs_reference_bc_c10": paired_with_reference(path, "bc"),
-                           **{f"vs_bc_{label[5:]}": paired(evals[label], path) for label in evals if label != "val_c4"}}
+    # rl.sh 24k_s1 (52: session 50; 22 / 32 / 42 / 62: session 51) and rl.sh 24k_s2 (session 51's second rule)
+    models = {"pac_act_from_rebuilt_bc": post_trained("24k_s1", evals),
+              "pac_act_from_seed_2_bc": post_trained("24k_s2", {label: path for label, path in seed_2.items()
+                                                                 if path.exists()})}
+    walls = [RUN / "wall.txt", *sorted(RUN.glob("rl_24k_s*/wall.txt"))]
     summary = {
         "env_id": "SquareAssembly-v0", "test_episodes": 150, "validation_episodes": 30,
         "rebuilt_bc_seed_1": {"path": str(RUN / "bc_24k_s1"), "same_as_stored": same_bc, **bc},
         "bc_seed_2": {"path": str(RUN / "bc_24k_s2"), **seed_2_bc},
         # Not pooled with summary.json's seeds 22 / 32 / 42: they start from the stored BC, these from the rebuilt one.
-        "pac_act_from_rebuilt_bc": {
-            "final": final, "all_seeds": mean_std(final, tuple(final)),
-            "issue_targets": issue_targets(final, bc["test_c10"]["successes"] / 150) if "test_c10" in bc else None,
-            "welch_p_vs_stored_models": {name: welch_p(final, STORED["pac_act"][name]["final"])
-                                         for name in ("24k c4 (rl.sh)", "24k seed 1 c4 (rl.sh, session 49)")}},
-        "stage_seconds": stage_seconds(RUN / "wall.txt") | (stage_seconds(RUN / "rl_24k_s1" / "wall.txt")
-                                                            if (RUN / "rl_24k_s1" / "wall.txt").exists() else {}),
+        **models,
+        "stage_seconds": {(f"{wall.parent.name} {stage}" if wall.parent != RUN else stage): seconds
+                          for wall in walls for stage, seconds in stage_seconds(wall).items()},
         "command": "pacact demo --env SquareAssembly-v0 --out runs/s46 --demonstrations 600 --pretrain-preset "
                    "square_cpu --until collect; run.sh 24k 1 & run.sh 24k 2; rl.sh 24k_s1 52; (session 51) "
-                   "rl.sh 24k_s1 22 42 & rl.sh 24k_s1 32; rebuild.py",
+                   "rl.sh 24k_s1 22 42 & rl.sh 24k_s1 32, rl.sh 24k_s1 62; rl.sh 24k_s2 22 42 & rl.sh 24k_s2 32; "
+                   "rebuild.py",
         "commit": args.commit, "commit_51": args.commit_51, "machine": {"cpu_cores": 2, "gpu": None},
     }
     (OUT / "rebuild.json").write_text(json.dumps(summary, indent=2) + "\n")
     print(f"rebuilt seed-1 BC the same as stored: {same_bc}; " + ", ".join(
         f"{label} {row['successes']} (stored {row['stored']})" for label, row in bc.items()))
     print("24k BC, seed 2: " + ", ".join(f"{label} {row['successes']}" for label, row in seed_2_bc.items()))
-    for seed, row in final.items():
-        print(f"PAC-ACT seed {seed}: {row['success']:.1%}", {k: v for k, v in row.items() if k.startswith("vs_")})
-    print("issue targets:", summary["pac_act_from_rebuilt_bc"]["issue_targets"])
+    for name, block in models.items():
+        for seed, row in block["final"].items():
+            print(f"{name} seed {seed}: {row['success']:.1%}", {k: v for k, v in row.items() if k.startswith("vs_")})
+        print(f"{name}: issue targets {block['issue_targets']}")
 
 
 if __name__ == "__main__":

@@ -8,8 +8,8 @@ Left: BC success (c0 = 10, as LeRobot runs it) against the number of demonstrati
 them, training seed 0; the other 6,000- and 24,000-step seeds and session 31's 12,000-step build as open markers)
 executing c0 = 10, 4 or 2 actions per chunk, and PAC-ACT's final models at c = 4 (mean ± std over training seeds)
 from the 12,000-, 24,000- and (session 48) 36,000-step BCs, and (session 49, open) from the 24,000-step BC of
-pretraining seed 1. Session 50's 24,000-step BCs (../bc_levers/rebuild.json: seed 1 rebuilt on a fresh machine,
-seed 2) are open markers too.
+pretraining seed 1 and (session 51, open, further right) from that BC rebuilt. Session 50's 24,000-step BCs
+(../bc_levers/rebuild.json: seed 1 rebuilt on a fresh machine, seed 2) are open markers too.
 """
 
 import json
@@ -64,6 +64,9 @@ def collect() -> dict:
     pac_act_others = {}
     if rates := final_rates("24k seed 1 c4 (rl.sh, session 49)"):  # session 49: from the 24k BC of seed 1
         pac_act_others["24,000 steps, training seed 1"] = [24_000, mean(rates), pstdev(rates), len(rates)]
+    rebuilt_final = rebuild["pac_act_from_rebuilt_bc"]["final"]  # session 51: from the rebuilt seed-1 BC
+    if rates := [rebuilt_final[seed]["success"] for seed in ("22", "32", "42") if seed in rebuilt_final]:
+        pac_act_others["24,000 steps, training seed 1 rebuilt"] = [24_000, mean(rates), pstdev(rates), len(rates)]
     return {"bc_by_demonstrations_6000_steps": by_demos, "bc_by_steps_600_demonstrations": steps,
             "bc_other_runs": others, "pac_act_c4_final_by_bc_steps": pac_act,
             "pac_act_c4_final_other_bcs": pac_act_others,
@@ -89,8 +92,8 @@ def plot(data: dict) -> None:
     pac = data["pac_act_c4_final_by_bc_steps"]
     right.errorbar(list(pac), [100 * v[0] for v in pac.values()], yerr=[100 * v[1] for v in pac.values()], fmt="s",
                    color="tab:red", capsize=4, label="PAC-ACT final models (c = 4), mean ± std")
-    for n, value, std, _ in data["pac_act_c4_final_other_bcs"].values():  # beside the seed-0 point, open
-        right.errorbar(n + 800, 100 * value, yerr=100 * std, fmt="s", mfc="none", color="tab:red", capsize=4)
+    for i, (n, value, std, _) in enumerate(data["pac_act_c4_final_other_bcs"].values()):  # beside seed 0's, open
+        right.errorbar(n + 800 * (i + 1), 100 * value, yerr=100 * std, fmt="s", mfc="none", color="tab:red", capsize=4)
     right.set(xlabel="BC pretraining steps (600 demonstrations)", title="600 demonstrations")
     right.legend(loc="lower right", fontsize=8)
     fig.suptitle("SquareAssembly-v0: BC and PAC-ACT, 150 test episodes")
