@@ -8,8 +8,8 @@ Left: BC success (c0 = 10, as LeRobot runs it) against the number of demonstrati
 them, training seed 0; the other 6,000- and 24,000-step seeds and session 31's 12,000-step build as open markers)
 executing c0 = 10, 4 or 2 actions per chunk, and PAC-ACT's final models at c = 4 (mean ± std over training seeds)
 from the 12,000-, 24,000- and (session 48) 36,000-step BCs, and (session 49, open) from the 24,000-step BC of
-pretraining seed 1 and (session 51, open, further right) from that BC rebuilt. Session 50's 24,000-step BCs
-(../bc_levers/rebuild.json: seed 1 rebuilt on a fresh machine, seed 2) are open markers too.
+pretraining seed 1 and (session 51, open, further right) from that BC rebuilt and from the seed-2 BC. Session
+50's 24,000-step BCs (../bc_levers/rebuild.json: seed 1 rebuilt on a fresh machine, seed 2) are open markers too.
 """
 
 import json
@@ -64,9 +64,11 @@ def collect() -> dict:
     pac_act_others = {}
     if rates := final_rates("24k seed 1 c4 (rl.sh, session 49)"):  # session 49: from the 24k BC of seed 1
         pac_act_others["24,000 steps, training seed 1"] = [24_000, mean(rates), pstdev(rates), len(rates)]
-    rebuilt_final = rebuild["pac_act_from_rebuilt_bc"]["final"]  # session 51: from the rebuilt seed-1 BC
-    if rates := [rebuilt_final[seed]["success"] for seed in ("22", "32", "42") if seed in rebuilt_final]:
-        pac_act_others["24,000 steps, training seed 1 rebuilt"] = [24_000, mean(rates), pstdev(rates), len(rates)]
+    for name, key in (("24,000 steps, training seed 1 rebuilt", "pac_act_from_rebuilt_bc"),  # session 51
+                      ("24,000 steps, training seed 2", "pac_act_from_seed_2_bc")):
+        runs = rebuild[key]["final"]
+        if rates := [runs[seed]["success"] for seed in ("22", "32", "42") if seed in runs]:
+            pac_act_others[name] = [24_000, mean(rates), pstdev(rates), len(rates)]
     return {"bc_by_demonstrations_6000_steps": by_demos, "bc_by_steps_600_demonstrations": steps,
             "bc_other_runs": others, "pac_act_c4_final_by_bc_steps": pac_act,
             "pac_act_c4_final_other_bcs": pac_act_others,
