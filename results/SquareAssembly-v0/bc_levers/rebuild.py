@@ -19,13 +19,12 @@ import argparse
 import json
 import sys
 from pathlib import Path
-from statistics import mean, pstdev
 
 from scipy.stats import ttest_ind
 
 sys.path.insert(0, str(Path(__file__).parents[3] / "benchmarks"))
 from paired_success import paired, stage_seconds, success_rate, successes  # noqa: E402
-from summary import RUN, paired_with_reference  # noqa: E402
+from summary import RUN, mean_std, paired_with_reference  # noqa: E402
 
 OUT = Path(__file__).parent
 STORED = json.loads((OUT / "summary.json").read_text())
@@ -39,13 +38,6 @@ def counted(path: Path) -> dict:
     """An evaluation's success count and its successful reset seeds."""
     seeds = solved(path)
     return {"successes": len(seeds), "successful_reset_seeds": seeds}
-
-
-def mean_std(final: dict, seeds: tuple[str, ...]) -> dict:
-    """Mean and population std of the final models' test success over the seeds present."""
-    rates = [final[seed]["success"] for seed in seeds if seed in final]
-    return {"seeds": [seed for seed in seeds if seed in final], "mean": mean(rates) if rates else None,
-            "std": pstdev(rates) if rates else None}
 
 
 def welch_p(final: dict, stored: dict) -> float | None:

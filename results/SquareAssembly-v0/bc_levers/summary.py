@@ -32,6 +32,13 @@ def paired_with_reference(path: Path, reference: str) -> dict:
     return paired_episodes({seed: seed in theirs for seed in TEST_SEEDS}, ours)
 
 
+def mean_std(final: dict, seeds: tuple[str, ...]) -> dict:
+    """Mean and population std (as the project reports) of final models' test success over the seeds present."""
+    rates = [final[seed]["success"] for seed in seeds if seed in final]
+    return {"seeds": [seed for seed in seeds if seed in final], "mean": mean(rates) if rates else None,
+            "std": pstdev(rates) if rates else None}
+
+
 def rl_summary(run: Path, variant: str, hard: list[int]) -> dict:
     """The final models of one rl.sh / rl_c2.sh run: test success per training seed, paired with the BCs."""
     final = {}
@@ -44,13 +51,9 @@ def rl_summary(run: Path, variant: str, hard: list[int]) -> dict:
                                 "vs_reference_bc_c10": paired_with_reference(path, "bc"),
                                 **{f"vs_bc_{label}": paired(bc, path) for label, bc in bcs.items() if bc.exists()}}
 
-    def mean_std(seeds: tuple[str, ...]) -> dict:
-        rates = [final[seed]["success"] for seed in seeds if seed in final]
-        return {"seeds": [seed for seed in seeds if seed in final], "mean": mean(rates) if rates else None,
-                "std": pstdev(rates) if rates else None}  # population, as the project reports
-
     welch = ttest_ind([row["success"] for row in final.values()], CONTROL, equal_var=False) if final else None
-    return {"final": final, "issue_seeds": mean_std(("22", "32", "42")), "all_seeds": mean_std(tuple(final)),
+    return {"final": final, "issue_seeds": mean_std(final, ("22", "32", "42")),
+            "all_seeds": mean_std(final, tuple(final)),
             "control_nine_models": {"success": CONTROL, "welch_p": float(welch.pvalue) if welch else None},
             "stage_seconds": stage_seconds(run / "wall.txt") if (run / "wall.txt").exists() else {}}
 

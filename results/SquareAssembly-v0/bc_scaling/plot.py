@@ -55,19 +55,20 @@ def collect() -> dict:
     final = list(demo["final_success"].values())
     pac_act = {12_000: [mean(nine), pstdev(nine), len(nine)], 24_000: [mean(final), pstdev(final), len(final)]}
 
-    def final_rates(key: str) -> list[float]:  # the final models of training seeds 22 / 32 / 42 of an rl.sh run
-        runs = levers["pac_act"].get(key, {}).get("final", {})
+    def final_rates(runs: dict) -> list[float]:  # the final models of training seeds 22 / 32 / 42 of an rl.sh run
         return [runs[seed]["success"] for seed in ("22", "32", "42") if seed in runs]
 
-    if rates := final_rates("36k c4 (rl.sh, session 48)"):  # session 48: the same zoo section from the 36k BC
+    def stored(key: str) -> dict:  # an rl.sh run's final models in summary.json
+        return levers["pac_act"].get(key, {}).get("final", {})
+
+    if rates := final_rates(stored("36k c4 (rl.sh, session 48)")):  # session 48: the same zoo section from the 36k BC
         pac_act[36_000] = [mean(rates), pstdev(rates), len(rates)]
     pac_act_others = {}
-    if rates := final_rates("24k seed 1 c4 (rl.sh, session 49)"):  # session 49: from the 24k BC of seed 1
+    if rates := final_rates(stored("24k seed 1 c4 (rl.sh, session 49)")):  # session 49: from the 24k BC of seed 1
         pac_act_others["24,000 steps, training seed 1"] = [24_000, mean(rates), pstdev(rates), len(rates)]
     for name, key in (("24,000 steps, training seed 1 rebuilt", "pac_act_from_rebuilt_bc"),  # session 51
                       ("24,000 steps, training seed 2", "pac_act_from_seed_2_bc")):
-        runs = rebuild[key]["final"]
-        if rates := [runs[seed]["success"] for seed in ("22", "32", "42") if seed in runs]:
+        if rates := final_rates(rebuild[key]["final"]):
             pac_act_others[name] = [24_000, mean(rates), pstdev(rates), len(rates)]
     return {"bc_by_demonstrations_6000_steps": by_demos, "bc_by_steps_600_demonstrations": steps,
             "bc_other_runs": others, "pac_act_c4_final_by_bc_steps": pac_act,
