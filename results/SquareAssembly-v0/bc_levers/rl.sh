@@ -35,6 +35,12 @@
 # before any model of the seed-2 BC: that BC was chosen knowing seed 52's result, so the same three seeds from the
 # one BC of the recipe never post-trained (rl.sh 24k_s2 22 42 & rl.sh 24k_s2 32; 58.7 / 78.0 / 80.7%, BC + 25 =
 # 83.7%) test the finding on a BC not chosen by any result. Reported whatever they score; the preset stays.
+# Session 52, written before its BC existed: the preset's own command with its own seed, rebuilt on this machine
+# (run.sh 24k 0 -> bc_24k_s0; session 50 found that the same command gives another BC on another machine, so this is
+# the BC a user of `pacact pretrain --preset square_cpu_24k` gets today, not session 46's 65.3%). The issue's seeds
+# from it (rl.sh 24k_s0 22 32 & rl.sh 24k_s0 42 once its BC is evaluated), the same preset unchanged, reported
+# whatever they score: against that BC at c0 = 10 / c = 4 / c = 2 (exact McNemar per seed) and its BC + 25, beside
+# the four builds of this recipe already post-trained. The preset and its stored figures stay whatever the outcome.
 # Usage: rl.sh VARIANT SEED...   (two lanes at a time)
 set -uo pipefail
 cd "$(dirname "$0")/../../.."

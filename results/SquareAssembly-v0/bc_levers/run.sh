@@ -7,12 +7,13 @@
 #   36k:  (session 47, after 24k had improved the BC at every execution) 36,000 steps, the cosine over 36,000.
 # The data: `pacact demo ... --until collect` into runs/s46 (record_dataset seed 0, as the demo; the preset's
 # 600 demonstrations). Usage: run.sh VARIANT [SEED] (train, then evaluate), two variants at a time. SEED (default
-# 0) the pretraining seed; another seed's files are named VARIANT_sSEED (session 48: 24k seed 1, the BC's spread).
+# 0) the pretraining seed; a seed given is in the files' names, VARIANT_sSEED (session 48: 24k seed 1, the BC's
+# spread; session 52: `run.sh 24k 0`, the preset's own seed rebuilt beside session 46's bc_24k).
 # Evaluations (deterministic, limit 500): the 30 validation episodes at c = 4 (reset seeds 1000·10⁴ + i, the
 # demo's validation; the preset's BC 19 / 30), then the 150 test episodes at c0 = 10 and at c = 4.
 set -uo pipefail
 cd "$(dirname "$0")/../../.."; export OMP_NUM_THREADS=1 MKL_NUM_THREADS=1 HF_HUB_OFFLINE=1
-D=runs/s46; V=$1; SEED=${2:-0}; N=$V; [ "$SEED" != 0 ] && N=${V}_s$SEED; M=$D/bc_$N
+D=runs/s46; V=$1; SEED=${2:-0}; N=$V; [ $# -ge 2 ] && N=${V}_s$SEED; M=$D/bc_$N
 stamp() { echo "WALL $1 $(( $(date +%s) - $2 )) s" >> $D/wall.txt; }
 if [ ! -e $M/model.safetensors ]; then
   t0=$(date +%s)
