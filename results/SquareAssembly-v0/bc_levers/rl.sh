@@ -38,7 +38,7 @@
 # Session 52, written before its BC existed: the preset's own command with its own seed, rebuilt on this machine
 # (run.sh 24k 0 -> bc_24k_s0; session 50 found that the same command gives another BC on another machine, so this is
 # the BC a user of `pacact pretrain --preset square_cpu_24k` gets today, not session 46's 65.3%). The issue's seeds
-# from it (rl.sh 24k_s0 22 32 & rl.sh 24k_s0 42 once its BC is evaluated), the same preset unchanged, reported
+# from it (rl.sh 24k_s0 22 42 beside run.sh's evaluations of it, then rl.sh 24k_s0 32), the same preset unchanged, reported
 # whatever they score: against that BC at c0 = 10 / c = 4 / c = 2 (exact McNemar per seed) and its BC + 25, beside
 # the four builds of this recipe already post-trained. The preset and its stored figures stay whatever the outcome.
 # Usage: rl.sh VARIANT SEED...   (two lanes at a time)
