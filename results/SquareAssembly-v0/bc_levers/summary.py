@@ -69,7 +69,7 @@ def main() -> None:
     rl_models = [set(REFERENCE[f"24k_s{seed}"]["successful_reset_seeds"]) for seed in (22, 32, 42)]
     hard = [seed for seed in TEST_SEEDS if not any(seed in solved for solved in rl_models)]
     reference_c4 = set(REFERENCE["bc_c4"]["successful_reset_seeds"])
-    variants = {}
+    variants, bc_24k = {}, {label: RUN / f"eval_24k_{label}.json" for label in ("test_c10", "test_c4", "test_c2")}
     for variant in ("24k", "cvae", "36k", "24k_s1", "24k_s2"):  # 24k_sN: run.sh 24k N, another pretraining seed
         evals = {label: RUN / f"eval_{variant}_{label}.json" for label in ("val_c4", "test_c10", "test_c4", "test_c2")}
         row = {label: sum(successes(path).values()) for label, path in evals.items() if path.exists()}
@@ -79,8 +79,8 @@ def main() -> None:
             row["paired_c4_vs_reference"] = paired_with_reference(evals["test_c4"], "bc_c4")
             row["rl_hard_core_solved_c4"] = sum(successes(evals["test_c4"])[seed] for seed in hard)
         if row and variant not in ("24k", "cvae"):  # against 24k: 36,000 steps or another seed, the same episodes
-            row["paired_vs_24k"] = {label: paired(RUN / f"eval_24k_{label}.json", path)
-                                    for label, path in evals.items() if path.exists() and label != "val_c4"}
+            row["paired_vs_24k"] = {label: paired(bc_24k[label], path) for label, path in evals.items()
+                                    if label != "val_c4" and path.exists() and bc_24k[label].exists()}
         if row:
             variants[variant] = row
     runs = {"24k c4 (rl.sh)": (RUN / "rl_24k", "24k"), "24k c2 (rl_c2.sh)": (RUN / "rl_24k_c2", "24k"),
