@@ -1,16 +1,18 @@
-"""Sessions 50-51: rebuild.json, the 24k BC of pretraining seed 1 rebuilt, PAC-ACT from it, the seed-2 BC::
+"""Sessions 50-52: rebuild.json, the 24k BCs of pretraining seeds 1 and 0 rebuilt, PAC-ACT from them, the seed-2 BC::
 
     pacact demo --env SquareAssembly-v0 --out runs/s46 ... --until collect   # the data (bc_levers/README)
     bash run.sh 24k 1 & bash run.sh 24k 2      # pretraining; then the evaluations present when this runs
     bash rl.sh 24k_s1 52                       # session 50
     bash rl.sh 24k_s1 22 42 & bash rl.sh 24k_s1 32   # session 51: the issue's seeds (rl.sh's rule), then 62
     bash rl.sh 24k_s2 22 42 & bash rl.sh 24k_s2 32   # session 51's second rule: from the seed-2 BC
-    .venv/bin/python results/SquareAssembly-v0/bc_levers/rebuild.py --commit COMMIT [--commit-51 COMMIT]
+    bash run.sh 24k 0   # session 52: the preset's seed rebuilt; rl.sh 24k_s0 22 42 beside its evaluations, then 32
+    .venv/bin/python results/SquareAssembly-v0/bc_levers/rebuild.py --commit COMMIT [--commit-51 C] [--commit-52 C]
 
 Session 49's machine was shut down with runs/s46 (the demo data, the BCs, every evaluation file), so summary.json
-holds the only record of what it measured and is left as it is. The rebuilt seed-1 BC is checked against that
-record: the same counts at each evaluation (and, at c0 = 10 and c = 4, the same wins / losses against the reference
-BC's stored episodes) mean the same BC. Every evaluation's successful reset seeds are stored here, so that a later
+holds the only record of what it measured and is left as it is. The rebuilt seed-1 BC (and session 52's rebuild
+of the preset's seed 0, against session 46's `24k`) is checked against that record: the same counts at each
+evaluation (and, at c0 = 10 and c = 4, the same wins / losses against the reference BC's stored episodes) mean the
+same BC. Every evaluation's successful reset seeds are stored here, so that a later
 session can pair with them without the files. The issue's targets are checked on seeds 22 / 32 / 42 from each
 BC: every model above the BC at c0 = 10, the mean >= 80% and >= that BC + 25 points.
 """
@@ -28,6 +30,9 @@ from summary import RUN, mean_std, paired_with_reference  # noqa: E402
 
 OUT = Path(__file__).parent
 STORED = json.loads((OUT / "summary.json").read_text())
+LABELS = ("val_c4", "test_c10", "test_c4", "test_c2")
+# run.sh 24k SEED rebuilt on a later machine -> summary.json's variant of the same command (session 46 / 48)
+REBUILT = {"24k_s1": "24k_s1", "24k_s0": "24k"}
 
 
 def solved(path: Path) -> list[int]:
@@ -72,17 +77,11 @@ def post_trained(variant: str, bc_evals: dict[str, Path]) -> dict:
                                          for name in ("24k c4 (rl.sh)", "24k seed 1 c4 (rl.sh, session 49)")}}
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--commit", required=True, help="the commit whose code rebuilt the BCs")
-    parser.add_argument("--commit-51", help="the commit whose code ran session 51's models (rl.sh's rule)")
-    args = parser.parse_args()
-    stored_bc = STORED["variants"]["24k_s1"]
-    labels = ("val_c4", "test_c10", "test_c4", "test_c2")
-    paths = {label: RUN / f"eval_24k_s1_{label}.json" for label in labels}
+def rebuilt_bc(variant: str) -> tuple[dict[str, Path], dict, bool]:
+    """A rebuilt BC's evaluations present, their counts beside summary.json's, and whether they are the same BC's."""
+    stored_bc = STORED["variants"][REBUILT[variant]]
+    paths = {label: RUN / f"eval_{variant}_{label}.json" for label in LABELS}
     evals = {label: path for label, path in paths.items() if path.exists()}
-    if not evals:
-        raise SystemExit(f"no evaluation of the rebuilt BC in {RUN} (eval_24k_s1_*.json)")
     bc = {label: {**counted(path), "stored": stored_bc[label]} for label, path in evals.items()}
     for label, reference in (("test_c10", "bc"), ("test_c4", "bc_c4")):
         if label in evals:
@@ -90,7 +89,19 @@ def main() -> None:
                                          "stored": stored_bc[f"paired_{label[5:]}_vs_reference"]}
     same_bc = all(row["successes"] == row["stored"] for row in bc.values()) and all(
         row["vs_reference"]["rebuilt"] == row["vs_reference"]["stored"] for row in bc.values() if "vs_reference" in row)
-    seed_2 = {label: RUN / f"eval_24k_s2_{label}.json" for label in labels}  # run.sh 24k 2: the BC's seed spread
+    return evals, bc, same_bc
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--commit", required=True, help="the commit whose code rebuilt the BCs")
+    parser.add_argument("--commit-51", help="the commit whose code ran session 51's models (rl.sh's rule)")
+    parser.add_argument("--commit-52", help="the commit whose code rebuilt the seed-0 BC and its models (session 52)")
+    args = parser.parse_args()
+    evals, bc, same_bc = rebuilt_bc("24k_s1")
+    if not evals:
+        raise SystemExit(f"no evaluation of the rebuilt BC in {RUN} (eval_24k_s1_*.json)")
+    seed_2 = {label: RUN / f"eval_24k_s2_{label}.json" for label in LABELS}  # run.sh 24k 2: the BC's seed spread
     seed_2_bc = {label: {**counted(path),
                          **({"vs_seed_1": paired(evals[label], path)} if label in evals and label != "val_c4" else {})}
                  for label, path in seed_2.items() if path.exists()}
@@ -98,11 +109,16 @@ def main() -> None:
     models = {"pac_act_from_rebuilt_bc": post_trained("24k_s1", evals),
               "pac_act_from_seed_2_bc": post_trained("24k_s2", {label: path for label, path in seed_2.items()
                                                                  if path.exists()})}
+    evals_0, bc_0, same_bc_0 = rebuilt_bc("24k_s0")  # session 52: run.sh 24k 0, the preset's own seed
+    if evals_0:
+        models["pac_act_from_rebuilt_seed_0_bc"] = post_trained("24k_s0", evals_0)
     walls = [RUN / "wall.txt", *sorted(RUN.glob("rl_24k_s*/wall.txt"))]
     summary = {
         "env_id": "SquareAssembly-v0", "test_episodes": 150, "validation_episodes": 30,
         "rebuilt_bc_seed_1": {"path": str(RUN / "bc_24k_s1"), "same_as_stored": same_bc, **bc},
         "bc_seed_2": {"path": str(RUN / "bc_24k_s2"), **seed_2_bc},
+        **({"rebuilt_bc_seed_0": {"path": str(RUN / "bc_24k_s0"), "same_as_stored": same_bc_0, **bc_0}}
+           if evals_0 else {}),
         # Not pooled with summary.json's seeds 22 / 32 / 42: they start from the stored BC, these from the rebuilt one.
         **models,
         "stage_seconds": {(f"{wall.parent.name} {stage}" if wall.parent != RUN else stage): seconds
@@ -110,12 +126,16 @@ def main() -> None:
         "command": "pacact demo --env SquareAssembly-v0 --out runs/s46 --demonstrations 600 --pretrain-preset "
                    "square_cpu --until collect; run.sh 24k 1 & run.sh 24k 2; rl.sh 24k_s1 52; (session 51) "
                    "rl.sh 24k_s1 22 42 & rl.sh 24k_s1 32, rl.sh 24k_s1 62; rl.sh 24k_s2 22 42 & rl.sh 24k_s2 32; "
-                   "rebuild.py",
-        "commit": args.commit, "commit_51": args.commit_51, "machine": {"cpu_cores": 2, "gpu": None},
+                   "(session 52) run.sh 24k 0 & rl.sh 24k_s0 22 42, then rl.sh 24k_s0 32; rebuild.py",
+        "commit": args.commit, "commit_51": args.commit_51, "commit_52": args.commit_52,
+        "machine": {"cpu_cores": 2, "gpu": None},
     }
     (OUT / "rebuild.json").write_text(json.dumps(summary, indent=2) + "\n")
     print(f"rebuilt seed-1 BC the same as stored: {same_bc}; " + ", ".join(
         f"{label} {row['successes']} (stored {row['stored']})" for label, row in bc.items()))
+    if evals_0:
+        print(f"rebuilt seed-0 BC the same as stored: {same_bc_0}; " + ", ".join(
+            f"{label} {row['successes']} (stored {row['stored']})" for label, row in bc_0.items()))
     print("24k BC, seed 2: " + ", ".join(f"{label} {row['successes']}" for label, row in seed_2_bc.items()))
     for name, block in models.items():
         for seed, row in block["final"].items():
