@@ -8,8 +8,9 @@ Left: BC success (c0 = 10, as LeRobot runs it) against the number of demonstrati
 them, training seed 0; the other 6,000- and 24,000-step seeds and session 31's 12,000-step build as open markers)
 executing c0 = 10, 4 or 2 actions per chunk, and PAC-ACT's final models at c = 4 (mean ± std over training seeds)
 from the 12,000-, 24,000- and (session 48) 36,000-step BCs, and (session 49, open) from the 24,000-step BC of
-pretraining seed 1 and (session 51, open, further right) from that BC rebuilt and from the seed-2 BC. Session
-50's 24,000-step BCs (../bc_levers/rebuild.json: seed 1 rebuilt on a fresh machine, seed 2) are open markers too.
+pretraining seed 1 and (session 51, open, further right) from that BC rebuilt and from the seed-2 BC (session 52:
+and from seed 0 rebuilt). Session 50's 24,000-step BCs (../bc_levers/rebuild.json: seed 1 rebuilt on a fresh
+machine, seed 2; session 52's seed 0 rebuilt) are open markers too.
 """
 
 import json
@@ -51,6 +52,10 @@ def collect() -> dict:
                          ("24,000 steps, training seed 1 rebuilt (session 50)", rebuilt("rebuilt_bc_seed_1")),
                          ("24,000 steps, training seed 2 (session 50)", rebuilt("bc_seed_2"))):
         others[name] = [24_000, {label: counts[key] / 150 for label, key in pairs if key in counts}]
+    if "rebuilt_bc_seed_0" in rebuild:  # session 52: the preset's seed 0 rebuilt on a later machine
+        counts = rebuilt("rebuilt_bc_seed_0")
+        others["24,000 steps, training seed 0 rebuilt (session 52)"] = [
+            24_000, {label: counts[key] / 150 for label, key in pairs if key in counts}]
     nine = levers["pac_act"]["24k c4 (rl.sh)"]["control_nine_models"]["success"]
     final = list(demo["final_success"].values())
     pac_act = {12_000: [mean(nine), pstdev(nine), len(nine)], 24_000: [mean(final), pstdev(final), len(final)]}
@@ -67,8 +72,9 @@ def collect() -> dict:
     if rates := final_rates(stored("24k seed 1 c4 (rl.sh, session 49)")):  # session 49: from the 24k BC of seed 1
         pac_act_others["24,000 steps, training seed 1"] = [24_000, mean(rates), pstdev(rates), len(rates)]
     for name, key in (("24,000 steps, training seed 1 rebuilt", "pac_act_from_rebuilt_bc"),  # session 51
-                      ("24,000 steps, training seed 2", "pac_act_from_seed_2_bc")):
-        if rates := final_rates(rebuild[key]["final"]):
+                      ("24,000 steps, training seed 2", "pac_act_from_seed_2_bc"),
+                      ("24,000 steps, training seed 0 rebuilt", "pac_act_from_rebuilt_seed_0_bc")):  # session 52
+        if rates := final_rates(rebuild.get(key, {}).get("final", {})):
             pac_act_others[name] = [24_000, mean(rates), pstdev(rates), len(rates)]
     return {"bc_by_demonstrations_6000_steps": by_demos, "bc_by_steps_600_demonstrations": steps,
             "bc_other_runs": others, "pac_act_c4_final_by_bc_steps": pac_act,
