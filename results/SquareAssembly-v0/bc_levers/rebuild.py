@@ -12,9 +12,11 @@ Session 49's machine was shut down with runs/s46 (the demo data, the BCs, every 
 holds the only record of what it measured and is left as it is. The rebuilt seed-1 BC (and session 52's rebuild
 of the preset's seed 0, against session 46's `24k`) is checked against that record: the same counts at each
 evaluation (and, at c0 = 10 and c = 4, the same wins / losses against the reference BC's stored episodes) mean the
-same BC. Every evaluation's successful reset seeds are stored here, so that a later
-session can pair with them without the files. The issue's targets are checked on seeds 22 / 32 / 42 from each
-BC: every model above the BC at c0 = 10, the mean >= 80% and >= that BC + 25 points.
+same BC. Every evaluation's successful reset seeds are stored here, so that a later session can pair with them
+without the files: on a machine without sessions 50-51's files (session 52's was cut off, session 53 redid its
+rebuild on a fresh one) their sections are kept from the committed rebuild.json as they are. The issue's targets
+are checked on seeds 22 / 32 / 42 from each BC: every model above the BC at c0 = 10, the mean >= 80% and >= that
+BC + 25 points.
 """
 
 import argparse
@@ -92,51 +94,65 @@ def rebuilt_bc(variant: str) -> tuple[dict[str, Path], dict, bool]:
     return evals, bc, same_bc
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--commit", required=True, help="the commit whose code rebuilt the BCs")
-    parser.add_argument("--commit-51", help="the commit whose code ran session 51's models (rl.sh's rule)")
-    parser.add_argument("--commit-52", help="the commit whose code rebuilt the seed-0 BC and its models (session 52)")
-    args = parser.parse_args()
+def sessions_50_51() -> dict:
+    """Sessions 50-51's sections (seed-1 BC rebuilt, seed-2 BC, their models) from their files on this machine."""
     evals, bc, same_bc = rebuilt_bc("24k_s1")
-    if not evals:
-        raise SystemExit(f"no evaluation of the rebuilt BC in {RUN} (eval_24k_s1_*.json)")
     seed_2 = {label: RUN / f"eval_24k_s2_{label}.json" for label in LABELS}  # run.sh 24k 2: the BC's seed spread
     seed_2_bc = {label: {**counted(path),
                          **({"vs_seed_1": paired(evals[label], path)} if label in evals and label != "val_c4" else {})}
                  for label, path in seed_2.items() if path.exists()}
-    # rl.sh 24k_s1 (52: session 50; 22 / 32 / 42 / 62: session 51) and rl.sh 24k_s2 (session 51's second rule)
-    models = {"pac_act_from_rebuilt_bc": post_trained("24k_s1", evals),
-              "pac_act_from_seed_2_bc": post_trained("24k_s2", {label: path for label, path in seed_2.items()
-                                                                 if path.exists()})}
+    return {"rebuilt_bc_seed_1": {"path": str(RUN / "bc_24k_s1"), "same_as_stored": same_bc, **bc},
+            "bc_seed_2": {"path": str(RUN / "bc_24k_s2"), **seed_2_bc},
+            # rl.sh 24k_s1 (52: session 50; 22 / 32 / 42 / 62: session 51) and rl.sh 24k_s2 (session 51's second rule)
+            "pac_act_from_rebuilt_bc": post_trained("24k_s1", evals),
+            "pac_act_from_seed_2_bc": post_trained("24k_s2", {label: path for label, path in seed_2.items()
+                                                               if path.exists()})}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--commit", help="the commit whose code rebuilt the BCs (sessions 50-51)")
+    parser.add_argument("--commit-51", help="the commit whose code ran session 51's models (rl.sh's rule)")
+    parser.add_argument("--commit-52", help="the commit whose code rebuilt the seed-0 BC and its models (session 52)")
+    args = parser.parse_args()
+    record = json.loads((OUT / "rebuild.json").read_text()) if (OUT / "rebuild.json").exists() else {}
+    if (RUN / "eval_24k_s1_test_c10.json").exists():
+        if not args.commit:
+            raise SystemExit("--commit is required when sessions 50-51's sections are computed from their files")
+        sections, commits = sessions_50_51(), {"commit": args.commit, "commit_51": args.commit_51}
+    elif "rebuilt_bc_seed_1" in record:  # their files went with session 51's machine: kept from the record as it is
+        sections = {key: record[key] for key in ("rebuilt_bc_seed_1", "bc_seed_2", "pac_act_from_rebuilt_bc",
+                                                 "pac_act_from_seed_2_bc")}
+        commits = {"commit": record["commit"], "commit_51": record["commit_51"]}
+    else:
+        raise SystemExit(f"no evaluation of the rebuilt seed-1 BC in {RUN} (eval_24k_s1_*.json) nor in {OUT}")
     evals_0, bc_0, same_bc_0 = rebuilt_bc("24k_s0")  # session 52: run.sh 24k 0, the preset's own seed
-    if evals_0:
-        models["pac_act_from_rebuilt_seed_0_bc"] = post_trained("24k_s0", evals_0)
-    walls = [RUN / "wall.txt", *sorted(RUN.glob("rl_24k_s*/wall.txt"))]
+    if evals_0:  # its models are paired with it once its c0 = 10 evaluation exists
+        sections["rebuilt_bc_seed_0"] = {"path": str(RUN / "bc_24k_s0"), "same_as_stored": same_bc_0, **bc_0}
+    if "test_c10" in evals_0:
+        sections["pac_act_from_rebuilt_seed_0_bc"] = post_trained("24k_s0", evals_0)
+    walls = [wall for wall in (RUN / "wall.txt", *sorted(RUN.glob("rl_24k_s*/wall.txt"))) if wall.exists()]
     summary = {
         "env_id": "SquareAssembly-v0", "test_episodes": 150, "validation_episodes": 30,
-        "rebuilt_bc_seed_1": {"path": str(RUN / "bc_24k_s1"), "same_as_stored": same_bc, **bc},
-        "bc_seed_2": {"path": str(RUN / "bc_24k_s2"), **seed_2_bc},
-        **({"rebuilt_bc_seed_0": {"path": str(RUN / "bc_24k_s0"), "same_as_stored": same_bc_0, **bc_0}}
-           if evals_0 else {}),
-        # Not pooled with summary.json's seeds 22 / 32 / 42: they start from the stored BC, these from the rebuilt one.
-        **models,
-        "stage_seconds": {(f"{wall.parent.name} {stage}" if wall.parent != RUN else stage): seconds
-                          for wall in walls for stage, seconds in stage_seconds(wall).items()},
+        # Not pooled with summary.json's seeds 22 / 32 / 42: they start from the stored BC, these from rebuilt ones.
+        **sections,
+        "stage_seconds": {**record.get("stage_seconds", {}), **{
+            (f"{wall.parent.name} {stage}" if wall.parent != RUN else stage): seconds
+            for wall in walls for stage, seconds in stage_seconds(wall).items()}},
         "command": "pacact demo --env SquareAssembly-v0 --out runs/s46 --demonstrations 600 --pretrain-preset "
                    "square_cpu --until collect; run.sh 24k 1 & run.sh 24k 2; rl.sh 24k_s1 52; (session 51) "
                    "rl.sh 24k_s1 22 42 & rl.sh 24k_s1 32, rl.sh 24k_s1 62; rl.sh 24k_s2 22 42 & rl.sh 24k_s2 32; "
                    "(session 52) run.sh 24k 0 & rl.sh 24k_s0 22 42, then rl.sh 24k_s0 32; rebuild.py",
-        "commit": args.commit, "commit_51": args.commit_51, "commit_52": args.commit_52,
+        **commits, "commit_52": args.commit_52,
         "machine": {"cpu_cores": 2, "gpu": None},
     }
     (OUT / "rebuild.json").write_text(json.dumps(summary, indent=2) + "\n")
-    print(f"rebuilt seed-1 BC the same as stored: {same_bc}; " + ", ".join(
-        f"{label} {row['successes']} (stored {row['stored']})" for label, row in bc.items()))
-    if evals_0:
-        print(f"rebuilt seed-0 BC the same as stored: {same_bc_0}; " + ", ".join(
-            f"{label} {row['successes']} (stored {row['stored']})" for label, row in bc_0.items()))
-    print("24k BC, seed 2: " + ", ".join(f"{label} {row['successes']}" for label, row in seed_2_bc.items()))
+    for name in ("rebuilt_bc_seed_1", "rebuilt_bc_seed_0"):
+        if name in sections:
+            print(f"{name} the same as stored: {sections[name]['same_as_stored']}; " + ", ".join(
+                f"{label} {row['successes']} (stored {row['stored']})" for label, row in sections[name].items()
+                if isinstance(row, dict)))
+    models = {name: block for name, block in sections.items() if name.startswith("pac_act")}
     for name, block in models.items():
         for seed, row in block["final"].items():
             print(f"{name} seed {seed}: {row['success']:.1%}", {k: v for k, v in row.items() if k.startswith("vs_")})
