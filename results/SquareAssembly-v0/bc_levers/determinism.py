@@ -1,6 +1,8 @@
-"""Session 53: does the CPU's kernel choice alone change a `square_cpu_24k` pretraining? determinism.json::
+"""Session 53: does the CPU's kernel choice alone change a `square_cpu_24k` pretraining? determinism_STEPS.json::
 
     .venv/bin/python results/SquareAssembly-v0/bc_levers/determinism.py --steps 100 --commit COMMIT
+    .venv/bin/python results/SquareAssembly-v0/bc_levers/determinism.py --steps 1000 --commit COMMIT \
+        --settings as_run_sh aten_default mkl_cbwr_compatible   # how far the difference grows
 
 Session 50 found that the same pretraining command, pins and seed give another BC on another machine; the machines
 differ in CPU (README's bf16 option was measured on an Intel Xeon with AVX-512 / AMX; session 53's is an AMD EPYC
@@ -62,27 +64,30 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--steps", type=int, default=100, help="optimizer steps per run")
     parser.add_argument("--commit", required=True, help="the commit whose code ran")
+    parser.add_argument("--settings", nargs="+", choices=list(SETTINGS), default=list(SETTINGS),
+                        help="the settings to run (the first is the one compared with)")
     args = parser.parse_args()
     if not (Path("runs/s46/dataset") / "meta" / "info.json").exists():
         raise SystemExit("no runs/s46/dataset: run the collect of bc_levers/README's Commands first")
     runs = {}
-    for name, extra in SETTINGS.items():
-        out = RUN / name
+    for name in args.settings:
+        extra, out = SETTINGS[name], RUN / f"{name}_{args.steps}"
         env = {**os.environ, "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "HF_HUB_OFFLINE": "1", **extra}
         start = time.time()
         subprocess.run([sys.executable, "-c", CHILD.format(out=out, steps=args.steps)], env=env, check=True)
         digest = hashlib.sha256((out / "model.safetensors").read_bytes()).hexdigest()
         runs[name] = {"environment": extra, "seconds": round(time.time() - start, 1), "sha256": digest}
         print(name, runs[name], flush=True)
-    first = weights(RUN / "as_run_sh")
-    for name in SETTINGS:
-        runs[name]["vs_as_run_sh"] = compared(weights(RUN / name), first)
-        print(name, runs[name]["vs_as_run_sh"])
+    first = weights(RUN / f"{args.settings[0]}_{args.steps}")
+    for name in args.settings:
+        runs[name][f"vs_{args.settings[0]}"] = compared(weights(RUN / f"{name}_{args.steps}"), first)
+        print(name, runs[name][f"vs_{args.settings[0]}"])
     report = {"steps": args.steps, "cpu": cpu_model(), "torch_cpu_capability": torch.backends.cpu.get_cpu_capability(),
               "torch": torch.__version__, "runs": runs,
-              "command": f"results/SquareAssembly-v0/bc_levers/determinism.py --steps {args.steps}",
+              "command": f"results/SquareAssembly-v0/bc_levers/determinism.py --steps {args.steps} --settings "
+                         + " ".join(args.settings),
               "commit": args.commit, "machine": {"cpu_cores": 2, "gpu": None}}
-    (OUT / "determinism.json").write_text(json.dumps(report, indent=2) + "\n")
+    (OUT / f"determinism_{args.steps}.json").write_text(json.dumps(report, indent=2) + "\n")
 
 
 if __name__ == "__main__":
