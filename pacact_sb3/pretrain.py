@@ -465,7 +465,12 @@ def pretrain(
         "episodes": dataset.num_episodes,
         "frames": dataset.num_frames,
         "steps": cfg.steps,
+        "seed": seed,
         "final_loss": _read_json(train_dir / "checkpoints" / "last" / "training_state" / "losses.json")["loss"],
+        # The same data, seed and kernel set give the same weights bit for bit; another CPU picks other kernels
+        # unless ATEN_CPU_CAPABILITY pins these (README "Pretraining ACT"). Of the process that finished the run.
+        "torch": torch.__version__,
+        "cpu_capability": torch.backends.cpu.get_cpu_capability(),
     }
     return save_act_checkpoint(
         policy,

@@ -91,7 +91,9 @@ def test_tiny_pretrain_writes_a_lerobot_checkpoint(state_dataset, tmp_path):
 
     action = _act_in_env(out)
     assert action.shape == (6,) and np.all(np.isfinite(action))
-    assert json.loads((out / "pretrain_info.json").read_text())["steps"] == 2
+    info = json.loads((out / "pretrain_info.json").read_text())
+    assert info["steps"] == 2 and info["seed"] == 0
+    assert info["cpu_capability"] == torch.backends.cpu.get_cpu_capability()  # what rebuilds it bit for bit
     assert list((training_dir(out) / "logs").glob("events.out.tfevents.*"))
 
 
