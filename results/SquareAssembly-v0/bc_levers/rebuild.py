@@ -12,7 +12,8 @@ Session 49's machine was shut down with runs/s46 (the demo data, the BCs, every 
 holds the only record of what it measured and is left as it is. The rebuilt seed-1 BC (and session 52's rebuild
 of the preset's seed 0, against session 46's `24k`) is checked against that record: the same counts at each
 evaluation (and, at c0 = 10 and c = 4, the same wins / losses against the reference BC's stored episodes) mean the
-same BC. Every evaluation's successful reset seeds are stored here, so that a later session can pair with them
+same BC; a rebuilt BC's models are checked so against the stored BC's of the same seeds (session 54 ran session 52's
+seed-0 rebuild). Every evaluation's successful reset seeds are stored here, so that a later session can pair with them
 without the files: on a machine without sessions 50-51's files (session 52's was cut off, session 53 redid its
 rebuild on a fresh one) their sections are kept from the committed rebuild.json as they are. The issue's targets
 are checked on seeds 22 / 32 / 42 from each BC: every model above the BC at c0 = 10, the mean >= 80% and >= that
@@ -35,6 +36,8 @@ STORED = json.loads((OUT / "summary.json").read_text())
 LABELS = ("val_c4", "test_c10", "test_c4", "test_c2")
 # run.sh 24k SEED rebuilt on a later machine -> summary.json's variant of the same command (session 46 / 48)
 REBUILT = {"24k_s1": "24k_s1", "24k_s0": "24k"}
+# rl.sh VARIANT from a rebuilt BC -> summary.json's models of the same command from the stored BC
+REBUILT_MODELS = {"24k_s1": "24k seed 1 c4 (rl.sh, session 49)", "24k_s0": "24k c4 (rl.sh)"}
 
 
 def solved(path: Path) -> list[int]:
@@ -73,6 +76,11 @@ def post_trained(variant: str, bc_evals: dict[str, Path]) -> dict:
                            "vs_reference_bc_c10": paired_with_reference(path, "bc"),
                            **{f"vs_bc_{label[5:]}": paired(bc, path) for label, bc in bc_evals.items()
                               if label != "val_c4"}}
+            stored = STORED["pac_act"].get(REBUILT_MODELS.get(variant), {}).get("final", {}).get(seed)
+            if stored:  # the same success and the same wins / losses against the reference BC: the same model
+                row = final[seed]
+                row["same_as_stored"] = (row["success"] == stored["success"]
+                                         and row["vs_reference_bc_c10"] == stored["vs_reference_bc_c10"])
     return {"final": final, "all_seeds": mean_std(final, tuple(final)),
             "issue_targets": issue_targets(final, success_rate(bc_evals["test_c10"])),
             "welch_p_vs_stored_models": {name: welch_p(final, STORED["pac_act"][name]["final"])
