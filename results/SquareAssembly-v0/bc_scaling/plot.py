@@ -54,7 +54,7 @@ def collect() -> dict:
         others[name] = [24_000, {label: counts[key] / 150 for label, key in pairs if key in counts}]
     if "rebuilt_bc_seed_0" in rebuild:  # session 52: the preset's seed 0 rebuilt on a later machine
         counts = rebuilt("rebuilt_bc_seed_0")
-        others["24,000 steps, training seed 0 rebuilt (session 52)"] = [
+        others["24,000 steps, training seed 0 rebuilt (session 52's rule, session 54)"] = [
             24_000, {label: counts[key] / 150 for label, key in pairs if key in counts}]
     nine = levers["pac_act"]["24k c4 (rl.sh)"]["control_nine_models"]["success"]
     final = list(demo["final_success"].values())
