@@ -35,6 +35,7 @@ from safetensors.torch import load_file
 
 OUT = Path(__file__).parent
 RUN = Path("runs/s53/determinism")
+DATASET = Path("runs/s46/dataset")  # the demo's 600 demonstrations (bc_levers/README's collect)
 SETTINGS = {  # name -> environment added to the one-thread, offline environment of run.sh
     "as_run_sh": {},
     "as_run_sh_again": {},
@@ -47,7 +48,7 @@ SETTINGS = {  # name -> environment added to the one-thread, offline environment
 }
 CHILD = """
 from pacact_sb3.pretrain import pretrain
-pretrain("runs/s46/dataset", "{out}", preset="square_cpu_24k", steps={steps}, seed=0, num_threads=1, progress=False,
+pretrain("{dataset}", "{out}", preset="square_cpu_24k", steps={steps}, seed=0, num_threads=1, progress=False,
          overwrite=True, log_dir="{out}.tb")
 """
 
@@ -87,14 +88,15 @@ def main() -> None:
     args = parser.parse_args()
     reference = json.loads(args.reference.read_text())["runs"] if args.reference else {}
     name_tail = f"{args.steps}_{args.tag}" if args.tag else f"{args.steps}"
-    if not (Path("runs/s46/dataset") / "meta" / "info.json").exists():
-        raise SystemExit("no runs/s46/dataset: run the collect of bc_levers/README's Commands first")
+    if not (DATASET / "meta" / "info.json").exists():
+        raise SystemExit(f"no {DATASET}: run the collect of bc_levers/README's Commands first")
     runs = {}
     for name in args.settings:
         extra, out = SETTINGS[name], RUN / f"{name}_{name_tail}"
         env = {**os.environ, "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "HF_HUB_OFFLINE": "1", **extra}
         start = time.time()
-        subprocess.run([sys.executable, "-c", CHILD.format(out=out, steps=args.steps)], env=env, check=True)
+        child = CHILD.format(dataset=DATASET, out=out, steps=args.steps)
+        subprocess.run([sys.executable, "-c", child], env=env, check=True)
         digest = hashlib.sha256((out / "model.safetensors").read_bytes()).hexdigest()
         runs[name] = {"environment": extra, "seconds": round(time.time() - start, 1), "sha256": digest}
         if reference:  # the other machine's settings that gave these very weights
@@ -105,7 +107,7 @@ def main() -> None:
         runs[name][f"vs_{args.settings[0]}"] = compared(weights(RUN / f"{name}_{name_tail}"), first)
         print(name, runs[name][f"vs_{args.settings[0]}"])
     report = {"steps": args.steps, "cpu": cpu_model(), "torch_cpu_capability": torch.backends.cpu.get_cpu_capability(),
-              "torch": torch.__version__, "dataset_sha256": dataset_fingerprint(Path("runs/s46/dataset")),
+              "torch": torch.__version__, "dataset_sha256": dataset_fingerprint(DATASET),
               "runs": runs, "reference": str(args.reference) if args.reference else None,
               "command": f"results/SquareAssembly-v0/bc_levers/determinism.py --steps {args.steps} --settings "
                          + " ".join(args.settings) + (f" --tag {args.tag}" if args.tag else "")
