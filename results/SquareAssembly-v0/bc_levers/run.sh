@@ -9,11 +9,16 @@
 # 600 demonstrations). Usage: run.sh VARIANT [SEED] (train, then evaluate), two variants at a time. SEED (default
 # 0) the pretraining seed; a seed given is in the files' names, VARIANT_sSEED (session 48: 24k seed 1, the BC's
 # spread; session 52: `run.sh 24k 0`, the preset's own seed rebuilt beside session 46's bc_24k).
+# RUNS (environment, default runs/s46): where the BC, its evaluations and wall.txt go; the data stays runs/s46's
+# (session 55: RUNS=runs/s55 run.sh 24k 1, seed 1 rebuilt a third time beside sessions 49 and 50's builds). Its
+# prediction, written before it ran: on this AVX-512 machine, whose kernel level rebuilt session 46's seed-0 BC count
+# for count (session 54), it gives session 49's seed-1 BC (26 / 30, 105 / 115 / 124 of 150, the same pairs against
+# the reference BC), not session 50's (61.3% at c0 = 10, built where PyTorch ran AVX2 kernels).
 # Evaluations (deterministic, limit 500): the 30 validation episodes at c = 4 (reset seeds 1000·10⁴ + i, the
 # demo's validation; the preset's BC 19 / 30), then the 150 test episodes at c0 = 10 and at c = 4.
 set -uo pipefail
 cd "$(dirname "$0")/../../.."; export OMP_NUM_THREADS=1 MKL_NUM_THREADS=1 HF_HUB_OFFLINE=1
-D=runs/s46; V=$1; SEED=${2:-0}; N=$V; [ $# -ge 2 ] && N=${V}_s$SEED; M=$D/bc_$N
+D=${RUNS:-runs/s46}; V=$1; SEED=${2:-0}; N=$V; [ $# -ge 2 ] && N=${V}_s$SEED; M=$D/bc_$N
 stamp() { echo "WALL $1 $(( $(date +%s) - $2 )) s" >> $D/wall.txt; }
 if [ ! -e $M/model.safetensors ]; then
   t0=$(date +%s)
@@ -26,7 +31,7 @@ variants = {
     "cvae": replace(sq, name="square_cpu_cvae").with_policy(use_vae=True),
     "36k": replace(sq, name="square_cpu_36k", steps=36_000, scheduler={**sq.scheduler, "num_decay_steps": 36_000}),
 }
-pretrain("$D/dataset", "$M", preset=variants["$V"], resume=True, seed=$SEED, num_threads=1, progress=False,
+pretrain("runs/s46/dataset", "$M", preset=variants["$V"], resume=True, seed=$SEED, num_threads=1, progress=False,
          log_dir="$D/tb_$N")
 PY
   [ -e $M/model.safetensors ] || { echo "pretraining $N failed"; exit 1; }
