@@ -13,7 +13,7 @@
 # (session 55: RUNS=runs/s55 run.sh 24k 1, seed 1 rebuilt a third time beside sessions 49 and 50's builds). Its
 # prediction, written before it ran: on this AVX-512 machine, whose kernel level rebuilt session 46's seed-0 BC count
 # for count (session 54), it gives session 49's seed-1 BC (26 / 30, 105 / 115 / 124 of 150, the same pairs against
-# the reference BC), not session 50's (61.3% at c0 = 10, built where PyTorch ran AVX2 kernels).
+# the reference BC), not session 50's (61.3% at c0 = 10; that machine's CPU was not recorded).
 # Evaluations (deterministic, limit 500): the 30 validation episodes at c = 4 (reset seeds 1000·10⁴ + i, the
 # demo's validation; the preset's BC 19 / 30), then the 150 test episodes at c0 = 10 and at c = 4.
 set -uo pipefail
