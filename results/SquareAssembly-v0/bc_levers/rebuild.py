@@ -6,7 +6,9 @@
     bash rl.sh 24k_s1 22 42 & bash rl.sh 24k_s1 32   # session 51: the issue's seeds (rl.sh's rule), then 62
     bash rl.sh 24k_s2 22 42 & bash rl.sh 24k_s2 32   # session 51's second rule: from the seed-2 BC
     bash run.sh 24k 0   # session 52: the preset's seed rebuilt; rl.sh 24k_s0 22 42 beside its evaluations, then 32
+    RUNS=runs/s55 bash run.sh 24k 1   # session 55: seed 1 a third time, on an AVX-512 machine
     .venv/bin/python results/SquareAssembly-v0/bc_levers/rebuild.py --commit COMMIT [--commit-51 C] [--commit-52 C]
+        [--commit-55 C]
 
 Session 49's machine was shut down with runs/s46 (the demo data, the BCs, every evaluation file), so summary.json
 holds the only record of what it measured and is left as it is. The rebuilt seed-1 BC (and session 52's rebuild
@@ -36,6 +38,7 @@ STORED = json.loads((OUT / "summary.json").read_text())
 LABELS = ("val_c4", "test_c10", "test_c4", "test_c2")
 # run.sh 24k SEED rebuilt on a later machine -> summary.json's variant of the same command (session 46 / 48)
 REBUILT = {"24k_s1": "24k_s1", "24k_s0": "24k"}
+S55 = Path("runs/s55")  # session 55's third build of seed 1 (RUNS=runs/s55 run.sh 24k 1)
 # rl.sh VARIANT from a rebuilt BC -> summary.json's models of the same command from the stored BC
 REBUILT_MODELS = {"24k_s1": "24k seed 1 c4 (rl.sh, session 49)", "24k_s0": "24k c4 (rl.sh)"}
 
@@ -87,10 +90,10 @@ def post_trained(variant: str, bc_evals: dict[str, Path]) -> dict:
                                          for name in ("24k c4 (rl.sh)", "24k seed 1 c4 (rl.sh, session 49)")}}
 
 
-def rebuilt_bc(variant: str) -> tuple[dict[str, Path], dict, bool]:
+def rebuilt_bc(variant: str, run: Path = RUN) -> tuple[dict[str, Path], dict, bool]:
     """A rebuilt BC's evaluations present, their counts beside summary.json's, and whether they are the same BC's."""
     stored_bc = STORED["variants"][REBUILT[variant]]
-    paths = {label: RUN / f"eval_{variant}_{label}.json" for label in LABELS}
+    paths = {label: run / f"eval_{variant}_{label}.json" for label in LABELS}
     evals = {label: path for label, path in paths.items() if path.exists()}
     bc = {label: {**counted(path), "stored": stored_bc[label]} for label, path in evals.items()}
     for label, reference in (("test_c10", "bc"), ("test_c4", "bc_c4")):
@@ -122,6 +125,7 @@ def main() -> None:
     parser.add_argument("--commit", help="the commit whose code rebuilt the BCs (sessions 50-51)")
     parser.add_argument("--commit-51", help="the commit whose code ran session 51's models (rl.sh's rule)")
     parser.add_argument("--commit-52", help="the commit whose code rebuilt the seed-0 BC and its models (session 52)")
+    parser.add_argument("--commit-55", help="the commit whose code rebuilt the seed-1 BC a third time (session 55)")
     args = parser.parse_args()
     record = json.loads((OUT / "rebuild.json").read_text()) if (OUT / "rebuild.json").exists() else {}
     if (RUN / "eval_24k_s1_test_c10.json").exists():
@@ -139,7 +143,18 @@ def main() -> None:
         sections["rebuilt_bc_seed_0"] = {"path": str(RUN / "bc_24k_s0"), "same_as_stored": same_bc_0, **bc_0}
     if "test_c10" in evals_0:
         sections["pac_act_from_rebuilt_seed_0_bc"] = post_trained("24k_s0", evals_0)
-    walls = [wall for wall in (RUN / "wall.txt", *sorted(RUN.glob("rl_24k_s*/wall.txt"))) if wall.exists()]
+    evals_55, bc_55, same_bc_55 = rebuilt_bc("24k_s1", S55)  # session 55: seed 1 rebuilt on an AVX-512 machine
+    if evals_55:
+        session_50 = sections["rebuilt_bc_seed_1"]
+        info = json.loads((S55 / "bc_24k_s1" / "pretrain_info.json").read_text())
+        sections["rebuilt_bc_seed_1_session_55"] = {
+            "path": str(S55 / "bc_24k_s1"), "cpu_capability": info.get("cpu_capability"), "same_as_stored": same_bc_55,
+            "same_as_session_50": all(row["successful_reset_seeds"] == session_50[label]["successful_reset_seeds"]
+                                      for label, row in bc_55.items() if label in session_50), **bc_55}
+    elif "rebuilt_bc_seed_1_session_55" in record:  # its files went with session 55's machine
+        sections["rebuilt_bc_seed_1_session_55"] = record["rebuilt_bc_seed_1_session_55"]
+    walls = [wall for wall in (RUN / "wall.txt", *sorted(RUN.glob("rl_24k_s*/wall.txt")), S55 / "wall.txt")
+             if wall.exists()]
     summary = {
         "env_id": "SquareAssembly-v0", "test_episodes": 150, "validation_episodes": 30,
         # Not pooled with summary.json's seeds 22 / 32 / 42: they start from the stored BC, these from rebuilt ones.
@@ -150,12 +165,14 @@ def main() -> None:
         "command": "pacact demo --env SquareAssembly-v0 --out runs/s46 --demonstrations 600 --pretrain-preset "
                    "square_cpu --until collect; run.sh 24k 1 & run.sh 24k 2; rl.sh 24k_s1 52; (session 51) "
                    "rl.sh 24k_s1 22 42 & rl.sh 24k_s1 32, rl.sh 24k_s1 62; rl.sh 24k_s2 22 42 & rl.sh 24k_s2 32; "
-                   "(session 52) run.sh 24k 0 & rl.sh 24k_s0 22 42, then rl.sh 24k_s0 32; rebuild.py",
-        **commits, "commit_52": args.commit_52,
+                   "(session 52) run.sh 24k 0 & rl.sh 24k_s0 22 42, then rl.sh 24k_s0 32; (session 55) "
+                   "RUNS=runs/s55 run.sh 24k 1; rebuild.py",
+        **commits, "commit_52": args.commit_52 or record.get("commit_52"),
+        "commit_55": args.commit_55 or record.get("commit_55"),
         "machine": {"cpu_cores": 2, "gpu": None},
     }
     (OUT / "rebuild.json").write_text(json.dumps(summary, indent=2) + "\n")
-    for name in ("rebuilt_bc_seed_1", "rebuilt_bc_seed_0"):
+    for name in ("rebuilt_bc_seed_1", "rebuilt_bc_seed_0", "rebuilt_bc_seed_1_session_55"):
         if name in sections:
             print(f"{name} the same as stored: {sections[name]['same_as_stored']}; " + ", ".join(
                 f"{label} {row['successes']} (stored {row['stored']})" for label, row in sections[name].items()
