@@ -1,0 +1,90 @@
+"""Session 55: summary.json of run.sh's critic warm-up runs from the preset's BC, beside the preset's models of the
+same BC and seeds (runs/s46/rl_24k_s0, session 54's rebuild, the same models as session 46's) and that BC::
+
+    .venv/bin/python results/SquareAssembly-v0/critic_warmup/summary.py --commit COMMIT
+
+The rule (run.sh): the zoo cpu section adopts the warm-up only if its 60-episode validation total over seeds
+22 / 32 / 42 is above the preset's 165 (../execution_horizon_24k/summary.json); the test figures are reported
+whatever they are.
+"""
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from scipy.stats import ttest_ind
+
+sys.path.insert(0, str(Path(__file__).parents[2] / "benchmarks"))
+sys.path.insert(0, str(Path(__file__).parents[1] / "bc_levers"))
+from paired_success import paired, stage_seconds, success_rate, successes  # noqa: E402
+from summary import mean_std  # noqa: E402
+
+RUN, CONTROL, BC = Path("runs/s55/warmup"), Path("runs/s46/rl_24k_s0"), Path("runs/s46")
+OUT = Path(__file__).parent
+PRESET_VALIDATION = json.loads((OUT.parent / "execution_horizon_24k" / "summary.json").read_text())
+ISSUE_SEEDS = ("22", "32", "42")
+
+
+def model(seed: str) -> dict:
+    """One warm-up model: test and validation success, paired with the preset's model of its seed and the BC."""
+    test = RUN / f"eval_final_s{seed}.json"
+    row = {"success": success_rate(test),
+           "successful_reset_seeds": sorted(s for s, ok in successes(test).items() if ok)}
+    validation = RUN / f"val_final_s{seed}.json"
+    if validation.exists():
+        row["validation_successes"] = sum(successes(validation).values())
+        row["validation_preset"] = PRESET_VALIDATION["validation_successes"].get(f"s{seed} c4")
+    preset = CONTROL / f"eval_final_s{seed}.json"
+    if preset.exists():
+        row["vs_preset_same_seed"] = paired(preset, test)
+    for c in ("10", "4", "2"):
+        row[f"vs_bc_c{c}"] = paired(BC / f"eval_24k_s0_test_c{c}.json", test)
+    return row
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--commit", required=True, help="the commit whose code trained and evaluated the runs")
+    args = parser.parse_args()
+    seeds = sorted(path.stem.removeprefix("eval_final_s") for path in RUN.glob("eval_final_s*.json"))
+    final = {seed: model(seed) for seed in seeds}
+    preset = {seed: success_rate(CONTROL / f"eval_final_s{seed}.json") for seed in ISSUE_SEEDS}
+    bc = {c: success_rate(BC / f"eval_24k_s0_test_c{c}.json") for c in ("10", "4", "2")}
+    issue = mean_std(final, ISSUE_SEEDS)
+    validated = [seed for seed in ISSUE_SEEDS if "validation_successes" in final.get(seed, {})]
+    rule = None
+    if len(validated) == 3:
+        total = sum(final[seed]["validation_successes"] for seed in ISSUE_SEEDS)
+        preset_total = PRESET_VALIDATION["validation_totals"]["c4"]
+        rule = {"validation_total": total, "preset_validation_total": preset_total, "adopt": total > preset_total}
+    summary = {
+        "env_id": "SquareAssembly-v0", "episodes": 150, "test_reset_seeds": [22, 32, 42], "validation_episodes": 60,
+        "validation_reset_seed": 1000, "bc": "runs/s46/bc_24k_s0 (square_cpu_24k, seed 0; the preset's BC)",
+        "change": "critic_warmup_steps 4096 (16 rollouts: value loss only), then the preset's 94 actor updates "
+                  "(n_timesteps 28,096)",
+        "bc_success": bc["10"], "bc_c4_success": bc["4"], "bc_c2_success": bc["2"],
+        "final_success": {seed: row["success"] for seed, row in final.items()},
+        "preset_final_success": preset, "models": final, "issue_seeds": issue,
+        "preset_issue_seeds": mean_std({s: {"success": v} for s, v in preset.items()}, ISSUE_SEEDS),
+        "welch_p_vs_preset": (float(ttest_ind([final[s]["success"] for s in issue["seeds"]], list(preset.values()),
+                                              equal_var=False).pvalue) if len(issue["seeds"]) > 1 else None),
+        "issue_targets": {"bc_plus_25": bc["10"] + 0.25,
+                          "every_seed_above_bc": all(row["success"] > bc["10"] for row in final.values()),
+                          "mean_at_least_80": (issue["mean"] or 0) >= 0.80,
+                          "mean_at_least_bc_plus_25": (issue["mean"] or 0) >= bc["10"] + 0.25},
+        "rule": rule,
+        "stage_seconds": stage_seconds(RUN / "wall.txt"),
+        "command": "bash results/SquareAssembly-v0/critic_warmup/run.sh 22 42 & run.sh 32; summary.py",
+        "commit": args.commit, "machine": {"cpu_cores": 2, "gpu": None},
+    }
+    (OUT / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    for seed, row in final.items():
+        print(f"seed {seed}: {row['success']:.1%} (preset {preset.get(seed, float('nan')):.1%}), validation "
+              f"{row.get('validation_successes')} / 60 (preset {row.get('validation_preset')})",
+              {k: v for k, v in row.items() if k.startswith("vs_")})
+    print("issue seeds", issue, "targets", summary["issue_targets"], "rule", rule)
+
+
+if __name__ == "__main__":
+    main()
