@@ -15,7 +15,7 @@ from pathlib import Path
 
 from scipy.stats import ttest_ind
 
-sys.path.insert(0, str(Path(__file__).parents[2] / "benchmarks"))
+sys.path.insert(0, str(Path(__file__).parents[3] / "benchmarks"))
 sys.path.insert(0, str(Path(__file__).parents[1] / "bc_levers"))
 from paired_success import paired, stage_seconds, success_rate, successes  # noqa: E402
 from summary import mean_std  # noqa: E402
@@ -23,6 +23,8 @@ from summary import mean_std  # noqa: E402
 RUN, CONTROL, BC = Path("runs/s55/warmup"), Path("runs/s46/rl_24k_s0"), Path("runs/s46")
 OUT = Path(__file__).parent
 PRESET_VALIDATION = json.loads((OUT.parent / "execution_horizon_24k" / "summary.json").read_text())
+# The preset's five models of this BC (session 46: seeds 22 / 32 / 42 / 52 / 62), success only for 52 / 62
+PRESET_FIVE = json.loads((OUT.parent / "bc_levers" / "summary.json").read_text())["pac_act"]["24k c4 (rl.sh)"]["final"]
 ISSUE_SEEDS = ("22", "32", "42")
 
 
@@ -38,9 +40,14 @@ def model(seed: str) -> dict:
     preset = CONTROL / f"eval_final_s{seed}.json"
     if preset.exists():
         row["vs_preset_same_seed"] = paired(preset, test)
+    row["preset_same_seed"] = PRESET_FIVE[seed]["success"] if seed in PRESET_FIVE else None
     for c in ("10", "4", "2"):
         row[f"vs_bc_c{c}"] = paired(BC / f"eval_24k_s0_test_c{c}.json", test)
     return row
+
+
+def welch_p(ours: list[float], theirs: list[float]) -> float | None:
+    return float(ttest_ind(ours, theirs, equal_var=False).pvalue) if len(ours) > 1 else None
 
 
 def main() -> None:
@@ -49,7 +56,7 @@ def main() -> None:
     args = parser.parse_args()
     seeds = sorted(path.stem.removeprefix("eval_final_s") for path in RUN.glob("eval_final_s*.json"))
     final = {seed: model(seed) for seed in seeds}
-    preset = {seed: success_rate(CONTROL / f"eval_final_s{seed}.json") for seed in ISSUE_SEEDS}
+    preset = {seed: PRESET_FIVE[seed]["success"] for seed in ISSUE_SEEDS}
     bc = {c: success_rate(BC / f"eval_24k_s0_test_c{c}.json") for c in ("10", "4", "2")}
     issue = mean_std(final, ISSUE_SEEDS)
     validated = [seed for seed in ISSUE_SEEDS if "validation_successes" in final.get(seed, {})]
@@ -67,23 +74,30 @@ def main() -> None:
         "final_success": {seed: row["success"] for seed, row in final.items()},
         "preset_final_success": preset, "models": final, "issue_seeds": issue,
         "preset_issue_seeds": mean_std({s: {"success": v} for s, v in preset.items()}, ISSUE_SEEDS),
-        "welch_p_vs_preset": (float(ttest_ind([final[s]["success"] for s in issue["seeds"]], list(preset.values()),
-                                              equal_var=False).pvalue) if len(issue["seeds"]) > 1 else None),
+        "welch_p_vs_preset": welch_p([final[s]["success"] for s in issue["seeds"]], list(preset.values())),
+        # the second draw (second_draw.sh: 52 / 62) with the issue's seeds, against the preset's five models
+        "all_seeds": mean_std(final, tuple(final)),
+        "preset_all_seeds": mean_std(PRESET_FIVE, tuple(PRESET_FIVE)),
+        "welch_p_all_seeds_vs_preset_five": welch_p([row["success"] for row in final.values()],
+                                                    [row["success"] for row in PRESET_FIVE.values()]),
         "issue_targets": {"bc_plus_25": bc["10"] + 0.25,
                           "every_seed_above_bc": all(row["success"] > bc["10"] for row in final.values()),
                           "mean_at_least_80": (issue["mean"] or 0) >= 0.80,
                           "mean_at_least_bc_plus_25": (issue["mean"] or 0) >= bc["10"] + 0.25},
         "rule": rule,
         "stage_seconds": stage_seconds(RUN / "wall.txt"),
-        "command": "bash results/SquareAssembly-v0/critic_warmup/run.sh 22 42 & run.sh 32; summary.py",
+        "command": "bash results/SquareAssembly-v0/critic_warmup/run.sh 22 42 & run.sh 32, then "
+                   "second_draw.sh 52 62; summary.py",
         "commit": args.commit, "machine": {"cpu_cores": 2, "gpu": None},
     }
     (OUT / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     for seed, row in final.items():
-        print(f"seed {seed}: {row['success']:.1%} (preset {preset.get(seed, float('nan')):.1%}), validation "
+        print(f"seed {seed}: {row['success']:.1%} (preset {row['preset_same_seed']:.1%}), validation "
               f"{row.get('validation_successes')} / 60 (preset {row.get('validation_preset')})",
               {k: v for k, v in row.items() if k.startswith("vs_")})
     print("issue seeds", issue, "targets", summary["issue_targets"], "rule", rule)
+    print("all seeds", summary["all_seeds"], "preset's five", summary["preset_all_seeds"], "Welch p",
+          summary["welch_p_all_seeds_vs_preset_five"])
 
 
 if __name__ == "__main__":
