@@ -3,9 +3,10 @@ same BC and seeds (runs/s46/rl_24k_s0, session 54's rebuild, the same models as 
 
     .venv/bin/python results/SquareAssembly-v0/critic_warmup/summary.py --commit COMMIT
 
-The rule (run.sh): the zoo cpu section adopts the warm-up only if its 60-episode validation total over seeds
-22 / 32 / 42 is above the preset's 165 (../execution_horizon_24k/summary.json); the test figures are reported
-whatever they are.
+The first rule (run.sh): the zoo cpu section adopts the warm-up only if its 60-episode validation total over seeds
+22 / 32 / 42 is above the preset's 165 (../execution_horizon_24k/summary.json). The second (validate150.sh, written
+after the first had said no): the same on 150 new validation episodes per model, both arms evaluated. The test
+figures are reported whatever they are.
 """
 
 import argparse
@@ -21,6 +22,7 @@ from paired_success import paired, stage_seconds, success_rate, successes  # noq
 from summary import mean_std  # noqa: E402
 
 RUN, CONTROL, BC = Path("runs/s55/warmup"), Path("runs/s46/rl_24k_s0"), Path("runs/s46")
+VAL150 = Path("runs/s55/val150")  # validate150.sh: 150 new validation episodes per model, both arms
 OUT = Path(__file__).parent
 PRESET_VALIDATION = json.loads((OUT.parent / "execution_horizon_24k" / "summary.json").read_text())
 # The preset's five models of this BC (session 46: seeds 22 / 32 / 42 / 52 / 62), success only for 52 / 62
@@ -65,6 +67,16 @@ def main() -> None:
         total = sum(final[seed]["validation_successes"] for seed in ISSUE_SEEDS)
         preset_total = PRESET_VALIDATION["validation_totals"]["c4"]
         rule = {"validation_total": total, "preset_validation_total": preset_total, "adopt": total > preset_total}
+    files = {(arm, seed): VAL150 / f"{arm}_s{seed}.json" for arm in ("warmup", "preset") for seed in ISSUE_SEEDS}
+    rule_150 = None
+    if all(path.exists() for path in files.values()):
+        counts = {f"{arm} s{seed}": sum(successes(path).values()) for (arm, seed), path in files.items()}
+        totals = {arm: sum(counts[f"{arm} s{seed}"] for seed in ISSUE_SEEDS) for arm in ("warmup", "preset")}
+        rule_150 = {"episodes_per_model": 150, "reset_seeds": [1001, 1002, 1003], "successes": counts,
+                    "totals": totals, "paired": {seed: paired(files["preset", seed], files["warmup", seed])
+                                                 for seed in ISSUE_SEEDS},
+                    "adopt": totals["warmup"] > totals["preset"],
+                    "stage_seconds": stage_seconds(VAL150 / "wall.txt")}
     summary = {
         "env_id": "SquareAssembly-v0", "episodes": 150, "test_reset_seeds": [22, 32, 42], "validation_episodes": 60,
         "validation_reset_seed": 1000, "bc": "runs/s46/bc_24k_s0 (square_cpu_24k, seed 0; the preset's BC)",
@@ -84,10 +96,11 @@ def main() -> None:
                           "every_seed_above_bc": all(row["success"] > bc["10"] for row in final.values()),
                           "mean_at_least_80": (issue["mean"] or 0) >= 0.80,
                           "mean_at_least_bc_plus_25": (issue["mean"] or 0) >= bc["10"] + 0.25},
-        "rule": rule,
+        "rule": rule, "rule_validation_150": rule_150,
         "stage_seconds": stage_seconds(RUN / "wall.txt"),
         "command": "bash results/SquareAssembly-v0/critic_warmup/run.sh 22 42 & run.sh 32, then "
-                   "second_draw.sh 52 62; summary.py",
+                   "second_draw.sh 52 62; validate150.sh warmup 22 32 42 & validate150.sh preset 22 32 42; "
+                   "summary.py",
         "commit": args.commit, "machine": {"cpu_cores": 2, "gpu": None},
     }
     (OUT / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
@@ -96,6 +109,7 @@ def main() -> None:
               f"{row.get('validation_successes')} / 60 (preset {row.get('validation_preset')})",
               {k: v for k, v in row.items() if k.startswith("vs_")})
     print("issue seeds", issue, "targets", summary["issue_targets"], "rule", rule)
+    print("second rule (150 validation episodes per model)", rule_150)
     print("all seeds", summary["all_seeds"], "preset's five", summary["preset_all_seeds"], "Welch p",
           summary["welch_p_all_seeds_vs_preset_five"])
 
