@@ -347,6 +347,7 @@ def test_zoo_square_sections_parse():
     assert cpu.env_kwargs == {"cameras": [], "environment_state": True, "handle_state": True, "max_episode_steps": 256,
                               "reward_mode": "shaped"} and cpu.n_envs < 16
     assert cpu.algo_kwargs["normalize_values"] and cpu.algo_kwargs["cut_short"] == "executed"
+    assert cpu.algo_kwargs["critic_warmup_steps"] == 4096 and cpu.n_timesteps == 4096 + 24_000  # warm-up + 2.4e4
     assert cpu.wrapper_specs == [("pacact_sb3.ChunkStepWrapper", {"n_action_steps": 4})]  # measured, not the paper's
     assert paper.policy_kwargs["log_std_init"] == -3.0  # paper: delta actions, in action units
     assert cpu.policy_kwargs["log_std_init"] == -2.5 and cpu.policy_kwargs["noise_space"] == "normalized"

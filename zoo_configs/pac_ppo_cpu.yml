@@ -60,16 +60,18 @@ MetalTouch-Cross-v0:
 # Square Assembly (robosuite NutAssemblySquare, OSC delta actions at 20 Hz, 500-step horizon), state-only:
 # pairs with `pacact pretrain --preset square_cpu_24k` (or square_cpu, half the steps) on a dataset recorded with
 # cameras=(), the nut pose and handle_state (`pacact collect --handle-state`; `pacact demo` records what this section
-# observes). From square_cpu_24k's BC this section scores 87.1% +- 0.8% (results/SquareAssembly-v0/bc_levers/), from
-# square_cpu's 81.2% +- 1.9%, from a BC pretrained 36,000 steps (71.3%, above issue 13's BC band) 92.2% +- 0.8%.
+# observes). From square_cpu_24k's BC this section scores 92.0% +- 0.9% (seeds 22 / 32 / 42; five seeds 91.5% +- 1.1%;
+# results/SquareAssembly-v0/critic_warmup/). Without its critic warm-up (before session 55): 87.1% +- 0.8% from that
+# BC, 81.2% +- 1.9% from square_cpu's, 92.2% +- 0.8% from a BC pretrained 36,000 steps (71.3%, above issue 13's band).
 # Measured figures: README, "Square Assembly"; results/SquareAssembly-v0/.
 SquareAssembly-v0:
   n_envs: 4                       # paper 16: 2 cores; 16 here measured no better at the same chunks (56.3% vs 58.0%,
                                   # results/SquareAssembly-v0/n_envs_16/) and no faster per chunk
-  n_timesteps: !!float 2.4e4      # 2.4e4 chunks x 4 = 9.6e4 control steps (paper budget ~3.2e5), ~510 episodes:
-                                  # ~1,650 s per seed without validation, ~2,700 s with 5, two at once on 2 cores
-                                  # 4.8e4: 83.0% on seeds 22/32 vs 81.0% at their 2.4e4 checkpoints, no
-                                  # measurable gain (results/SquareAssembly-v0/c4_4.8e4/)
+  n_timesteps: 28096              # 4,096 chunks of critic warm-up (critic_warmup_steps below) + 2.4e4 chunks of
+                                  # actor updates, as many as before it: 9.6e4 control steps (paper budget ~3.2e5),
+                                  # ~600 episodes; 1,341-1,631 s per seed without validation, two at once on 2 cores.
+                                  # Without the warm-up, 4.8e4 chunks: 83.0% on seeds 22/32 vs 81.0% at their 2.4e4
+                                  # checkpoints, no measurable gain (results/SquareAssembly-v0/c4_4.8e4/)
   policy: 'ACTPolicy'
   n_steps: 64                     # 64 chunks = 256 control steps per env per rollout (SB3 bootstraps the rest)
   batch_size: 32                  # paper
@@ -109,6 +111,11 @@ SquareAssembly-v0:
                                   # 30 / 60 N (SquareRewardConfig). robosuite's sparse reward gave about one success
                                   # per rollout and no measurable gain (24% vs 22% before training, README)
   normalize_values: true          # not in the paper: Metal Touch's critic fix (standardised value targets)
+  critic_warmup_steps: 4096       # not in the paper: the first 16 rollouts train the critic only (the actor and log
+                                  # sigma stay the BC). Without it the critic explains -0.09-0.04 of the returns at the
+                                  # actor's first updates, with it 0.37-0.59; from square_cpu_24k's BC 92.0% +- 0.9%
+                                  # vs 87.1% +- 0.8% (same seeds; adopted on 150 validation episodes per model, 400 vs
+                                  # 387 of 450; results/SquareAssembly-v0/critic_warmup/)
   cut_short: executed             # the chunk-level MDP's meaning (the default)
   # sigma in the checkpoint's normalised action units (x the demonstrations' action std per dimension), not the
   # paper's log sigma -3.0 in action units: the rotation deltas' demonstrated std is 0.018 / 0.048 / 0.25, so

@@ -7,6 +7,8 @@
 # PARAMS: one `-params` value, or several separated by ';' (e.g. "beta1:1.1;policy_kwargs:dict(...)").
 # N_CHUNKS (environment, default 24000): the chunk steps to train to; a run folder holding an earlier checkpoint
 # resumes from it. BC (environment, default runs/c4_48k/act): the LeRobot checkpoint post-trained.
+# Every run here before session 55 trained without a critic warm-up; the zoo section has one since (4,096 chunks), so
+# `critic_warmup_steps:0` comes first and PARAMS can set it again (critic_warmup/run.sh: 4096).
 set -uo pipefail
 cd "$(dirname "$0")/../.."; export OMP_NUM_THREADS=1 MKL_NUM_THREADS=1 HF_HUB_OFFLINE=1
 D=$1; LABEL=$2; IFS=';' read -ra PARAMS <<< "$3"; shift 3; E=SquareAssembly-v0; mkdir -p $D
@@ -15,7 +17,7 @@ for S in "$@"; do
   if [ ! -e $RUN/final_model.zip ]; then
     t0=$(date +%s)
     .venv/bin/pacact train --algo pac_ppo --env $E -conf zoo_configs/pac_ppo_cpu.yml --pretrained ${BC:-runs/c4_48k/act} \
-      -f $D/logs --seed $S -n ${N_CHUNKS:-24000} --eval-freq 0 --save-freq 2000 --no-progress -params "${PARAMS[@]}" \
+      -f $D/logs --seed $S -n ${N_CHUNKS:-24000} --eval-freq 0 --save-freq 2000 --no-progress -params critic_warmup_steps:0 "${PARAMS[@]}" \
       >> $D/train_s$S.log 2>&1
     echo "WALL train_s$S $(( $(date +%s) - t0 )) s" >> $D/wall.txt
   fi
