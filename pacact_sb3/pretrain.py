@@ -314,7 +314,8 @@ PRESETS: dict[str, PretrainPreset] = {
     # square_cpu for twice the steps, the cosine over all 24,000 (8.3 passes over the 600 demonstrations' frames;
     # ~40 min on one shared thread). Measured on the 150 test episodes (results/SquareAssembly-v0/bc_levers/): BC
     # 65.3% (78.7% executing 4 actions per chunk), and PAC-ACT from it with the zoo section unchanged 87.1% +- 0.8%
-    # over training seeds 22 / 32 / 42, against 81.2% +- 1.9% for nine final models from square_cpu's BC.
+    # over training seeds 22 / 32 / 42, against 81.2% +- 1.9% for nine final models from square_cpu's BC; with the
+    # zoo section's critic warm-up (since session 55) 92.0% +- 0.9% (results/SquareAssembly-v0/critic_warmup/).
     "square_cpu_24k": replace(SQUARE_CPU, name="square_cpu_24k", steps=24_000,
                               scheduler={**SQUARE_CPU.scheduler, "num_decay_steps": 24_000}),
     # Tests: a few steps of a tiny transformer (the ResNet-18 backbone is the smallest ACT accepts).
