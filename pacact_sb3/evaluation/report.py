@@ -86,6 +86,9 @@ def plot_forces(results: list[EvaluationResult], out_dir: Path) -> list[Path]:
     fig, ax = plt.subplots(figsize=(6, 4))
     ax.bar(names, [100 * s["force_safe_success_rate"] for s in summaries], color="tab:green", alpha=0.7)
     ax.set(ylabel="force-safe success (%)", ylim=(0, 105), title="Force-safe success and completion steps")
+    if len(names) > 3:  # long policy names side by side overlap
+        ax.tick_params(axis="x", labelrotation=30)
+        plt.setp(ax.get_xticklabels(), ha="right")
     steps_axis = ax.twinx()
     steps_axis.plot(names, [s["completion_steps"] for s in summaries], "o-", color="tab:blue")
     steps_axis.set_ylabel("completion steps")

@@ -11,19 +11,20 @@ from pathlib import Path
 from pacact_sb3.evaluation.report import write_report
 from pacact_sb3.evaluation.rollout import EvaluationResult
 
-EVALUATIONS = [
-    "runs/s46/eval_24k_s0_test_c10.json",  # the BC as LeRobot runs it (c0 = 10)
-    "runs/s46/eval_24k_s0_test_c2.json",  # the BC executing 2 actions per chunk, its best execution
-    *(f"runs/s46/rl_24k_s0/eval_final_s{seed}.json" for seed in (22, 32, 42)),  # the preset before the warm-up
-    *(f"runs/s55/warmup/eval_final_s{seed}.json" for seed in (22, 32, 42)),  # with the warm-up
-]
+EVALUATIONS = {  # short names, so that the plots' labels do not overlap
+    "BC c0=10": "runs/s46/eval_24k_s0_test_c10.json",  # the BC as LeRobot runs it
+    "BC c=2": "runs/s46/eval_24k_s0_test_c2.json",  # the BC executing 2 actions per chunk, its best execution
+    **{f"before s{seed}": f"runs/s46/rl_24k_s0/eval_final_s{seed}.json" for seed in (22, 32, 42)},  # no warm-up
+    **{f"warm-up s{seed}": f"runs/s55/warmup/eval_final_s{seed}.json" for seed in (22, 32, 42)},
+}
 
 
 def main() -> None:
-    results = [EvaluationResult.from_dict(json.loads(Path(path).read_text())) for path in EVALUATIONS]
+    results = [EvaluationResult.from_dict({**json.loads(Path(path).read_text()), "policy": name})
+               for name, path in EVALUATIONS.items()]
     notes = ("SquareAssembly-v0, the 150 test episodes (50 x reset seeds 22 / 32 / 42), final models. The BC is "
-             "square_cpu_24k with seed 0 (runs/s46/bc_24k_s0); 'PAC-ACT bc 24k_s0' is the zoo section before "
-             "session 55, 'PAC-ACT critic warm-up' the section with critic_warmup_steps 4096 (../README.md). Made by "
+             "square_cpu_24k with seed 0 (runs/s46/bc_24k_s0); 'before' is PAC-ACT with the zoo section before "
+             "session 55, 'warm-up' the section with critic_warmup_steps 4096 (../README.md). Made by "
              "critic_warmup/report.py from the evaluations' files.")
     print(write_report(results, Path(__file__).parent / "report", notes=notes))
 
