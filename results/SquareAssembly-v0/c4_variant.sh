@@ -17,7 +17,8 @@ for S in "$@"; do
   if [ ! -e $RUN/final_model.zip ]; then
     t0=$(date +%s)
     .venv/bin/pacact train --algo pac_ppo --env $E -conf zoo_configs/pac_ppo_cpu.yml --pretrained ${BC:-runs/c4_48k/act} \
-      -f $D/logs --seed $S -n ${N_CHUNKS:-24000} --eval-freq 0 --save-freq 2000 --no-progress -params critic_warmup_steps:0 "${PARAMS[@]}" \
+      -f $D/logs --seed $S -n ${N_CHUNKS:-24000} --eval-freq 0 --save-freq 2000 --no-progress \
+      -params critic_warmup_steps:0 "${PARAMS[@]}" \
       >> $D/train_s$S.log 2>&1
     echo "WALL train_s$S $(( $(date +%s) - t0 )) s" >> $D/wall.txt
   fi

@@ -14,11 +14,10 @@ import json
 import sys
 from pathlib import Path
 
-from scipy.stats import ttest_ind
-
 sys.path.insert(0, str(Path(__file__).parents[3] / "benchmarks"))
 sys.path.insert(0, str(Path(__file__).parents[1] / "bc_levers"))
 from paired_success import paired, stage_seconds, success_rate, successes  # noqa: E402
+from rebuild import solved, welch_p  # noqa: E402
 from summary import mean_std  # noqa: E402
 
 RUN, CONTROL, BC = Path("runs/s55/warmup"), Path("runs/s46/rl_24k_s0"), Path("runs/s46")
@@ -33,8 +32,7 @@ ISSUE_SEEDS = ("22", "32", "42")
 def model(seed: str) -> dict:
     """One warm-up model: test and validation success, paired with the preset's model of its seed and the BC."""
     test = RUN / f"eval_final_s{seed}.json"
-    row = {"success": success_rate(test),
-           "successful_reset_seeds": sorted(s for s, ok in successes(test).items() if ok)}
+    row = {"success": success_rate(test), "successful_reset_seeds": solved(test)}
     validation = RUN / f"val_final_s{seed}.json"
     if validation.exists():
         row["validation_successes"] = sum(successes(validation).values())
@@ -46,10 +44,6 @@ def model(seed: str) -> dict:
     for c in ("10", "4", "2"):
         row[f"vs_bc_c{c}"] = paired(BC / f"eval_24k_s0_test_c{c}.json", test)
     return row
-
-
-def welch_p(ours: list[float], theirs: list[float]) -> float | None:
-    return float(ttest_ind(ours, theirs, equal_var=False).pvalue) if len(ours) > 1 else None
 
 
 def main() -> None:
@@ -86,12 +80,11 @@ def main() -> None:
         "final_success": {seed: row["success"] for seed, row in final.items()},
         "preset_final_success": preset, "models": final, "issue_seeds": issue,
         "preset_issue_seeds": mean_std({s: {"success": v} for s, v in preset.items()}, ISSUE_SEEDS),
-        "welch_p_vs_preset": welch_p([final[s]["success"] for s in issue["seeds"]], list(preset.values())),
+        "welch_p_vs_preset": welch_p({s: final[s] for s in issue["seeds"]}, {s: PRESET_FIVE[s] for s in ISSUE_SEEDS}),
         # the second draw (second_draw.sh: 52 / 62) with the issue's seeds, against the preset's five models
         "all_seeds": mean_std(final, tuple(final)),
         "preset_all_seeds": mean_std(PRESET_FIVE, tuple(PRESET_FIVE)),
-        "welch_p_all_seeds_vs_preset_five": welch_p([row["success"] for row in final.values()],
-                                                    [row["success"] for row in PRESET_FIVE.values()]),
+        "welch_p_all_seeds_vs_preset_five": welch_p(final, PRESET_FIVE),
         "issue_targets": {"bc_plus_25": bc["10"] + 0.25,
                           "every_seed_above_bc": all(row["success"] > bc["10"] for row in final.values()),
                           "mean_at_least_80": (issue["mean"] or 0) >= 0.80,
